@@ -1,0 +1,112 @@
+# granwave — the DAG: pack → relax (once per system, seed) → vibrate (every Γ × f)
+# → analyse → aggregate → figures. Only wiring lives here; the logic is in granwave/,
+# decks/ and analysis/, which the tests call directly.
+from pathlib import Path
+
+from granwave.config import find_point, load_config, points, relax_params, vibrate_params
+from decks import stages
+from analysis import figures, pipeline
+
+# `--configfile X` replaces config.yaml instead of being merged into it, so a profile
+# never inherits systems it does not name.
+if not config:
+    configfile: "config.yaml"
+CFG = load_config(config)  # raises ConfigError naming each bad key before any job starts
+POINTS = points(CFG)
+RUN = "results/{system}/seed{seed}/{point}"
+FIGURES = figures.figure_files("figures")
+
+wildcard_constraints:
+    system=r"[A-Za-z][A-Za-z0-9_-]*",
+    seed=r"\d+",
+    point=r"G[^_/]+_f[^_/]+",
+
+
+def run_dir(pt):
+    return RUN.format(system=pt.system, seed=pt.seed, point=pt.key)
+
+
+def point_of(w):
+    return find_point(CFG, w.system, int(w.seed), w.point)
+
+
+rule all:
+    input:
+        "results/aggregate.csv",
+        FIGURES,
+
+
+rule pack:
+    output:
+        data="results/{system}/seed{seed}/pack.data",
+        meta="results/{system}/seed{seed}/pack.json",
+    params:
+        p=lambda w: relax_params(CFG, w.system, int(w.seed)),
+    run:
+        stages.pack(params.p, Path(output.data), Path(output.meta))
+
+
+rule relax:
+    input:
+        "results/{system}/seed{seed}/pack.data",
+    output:
+        restart="results/{system}/seed{seed}/relax/relax.restart",
+        summary="results/{system}/seed{seed}/relax/relax.json",
+    log:
+        "results/{system}/seed{seed}/relax/relax.log",
+    params:
+        p=lambda w: relax_params(CFG, w.system, int(w.seed)),
+    threads: CFG["engine"]["mpi_ranks"]
+    run:
+        stages.relax(params.p, Path(input[0]), Path(output.restart).parent)
+
+
+rule vibrate:
+    input:
+        "results/{system}/seed{seed}/relax/relax.restart",
+    output:
+        series=f"{RUN}/series.txt",
+        dump=f"{RUN}/dump.lammpstrj.gz",
+        params=f"{RUN}/params.json",
+        summary=f"{RUN}/summary.json",
+    log:
+        f"{RUN}/log.lammps",
+    params:
+        p=lambda w: vibrate_params(CFG, point_of(w)),
+    threads: CFG["engine"]["mpi_ranks"]
+    run:
+        stages.vibrate(params.p, Path(input[0]), Path(output.summary).parent)
+
+
+rule analyse:
+    input:
+        rules.vibrate.output,
+    output:
+        obs=f"{RUN}/observables.json",
+        series=f"{RUN}/U_p.csv",
+    params:
+        opts=CFG["analysis"],
+    run:
+        pipeline.analyse_run(Path(output.obs).parent, Path(output.obs), Path(output.series),
+                             params.opts)
+
+
+rule aggregate:
+    input:
+        [f"{run_dir(pt)}/observables.json" for pt in POINTS],
+    output:
+        "results/aggregate.csv",
+    run:
+        pipeline.aggregate([Path(p) for p in input], Path(output[0]))
+
+
+rule figures:
+    input:
+        table="results/aggregate.csv",
+        runs=[f"{run_dir(pt)}/U_p.csv" for pt in POINTS],
+    output:
+        FIGURES,
+    params:
+        fig=CFG["figures"],
+    run:
+        figures.draw_all(Path(input.table), Path("results"), Path("figures"), params.fig)

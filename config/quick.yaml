@@ -1,0 +1,26 @@
+# granwave — smoke profile: the whole DAG on small, short runs (about a minute on 2 cores).
+# Used by the end-to-end test: snakemake --cores 2 --configfile config/quick.yaml
+seeds: [1]
+
+systems:
+  main:
+    W: 4.0
+    N: 100
+    Gamma: [2.0, 3.0]
+    f: [10.0]
+  tube:
+    W: 1.0
+    N: 30
+    Gamma: [3.0]
+    f: [10.0]
+
+relax:
+  steps: 300000
+
+vibrate:
+  periods: 4
+
+figures:
+  system: main
+  U_t_gammas: [2.0, 3.0]
+  periods_shown: 4

@@ -1,0 +1,1 @@
+"""Decks: parameters → rendered engine input + initial data, and the engine runner."""

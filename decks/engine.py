@@ -1,0 +1,111 @@
+"""Run an engine on a rendered deck and fail loudly when the run is not sound."""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+
+class EngineError(RuntimeError):
+    """The engine failed, blew up, lost atoms or wrote non-finite numbers; names the log."""
+
+
+@dataclass(frozen=True)
+class EngineRun:
+    """What one finished engine run reports."""
+
+    version: str
+    wall_s: float
+    steps: int
+    atoms: int
+    loop_s: float
+
+    @property
+    def steps_per_s(self) -> float:
+        return self.steps / self.loop_s if self.loop_s > 0 else float("nan")
+
+
+def _tool(name: str) -> str:
+    """An executable from this interpreter's environment (the venv of the lammps wheel)."""
+    local = Path(sys.executable).parent / name
+    found = str(local) if local.exists() else shutil.which(name)
+    if not found:
+        raise EngineError(f"'{name}' not found beside {sys.executable} or on PATH")
+    return found
+
+
+def lammps_command(ranks: int) -> list[str]:
+    """The command line that starts LAMMPS on ``ranks`` MPI ranks."""
+    lmp = [_tool("lmp")]
+    return lmp if ranks == 1 else [_tool("mpirun"), "-np", str(ranks), *lmp]
+
+
+_LOOP = re.compile(r"^Loop time of (\S+) on \d+ procs for (\d+) steps with (\d+) atoms", re.M)
+
+
+def parse_log(text: str) -> tuple[str, list[str], list[tuple[float, int, int]]]:
+    """(version, ERROR lines, [(loop seconds, steps, atoms) per run]) from a LAMMPS log."""
+    first = text.splitlines()[0] if text else ""
+    version = first.strip() if first.startswith("LAMMPS") else "unknown"
+    errors = [ln for ln in text.splitlines() if ln.startswith("ERROR")]
+    loops = [(float(t), int(s), int(n)) for t, s, n in _LOOP.findall(text)]
+    return version, errors, loops
+
+
+def mark_incomplete(products: list[Path]) -> None:
+    """Rename partial outputs to ``*.incomplete`` so that none of them looks finished."""
+    for path in products:
+        if path.exists():
+            path.replace(path.with_name(path.name + ".incomplete"))
+
+
+def run_lammps(
+    deck: Path, log: Path, expected_atoms: int, products: list[Path], ranks: int = 1
+) -> EngineRun:
+    """Run LAMMPS on ``deck`` in the deck's directory, writing the engine log to ``log``.
+
+    The engine's terminal output goes to ``<log>.stdout``, never to the terminal.
+
+    Raises
+    ------
+    EngineError
+        On a non-zero exit, an ERROR line (blow-up guard, lost atoms, bad input), a run that
+        did not finish, or a final atom count other than ``expected_atoms``. ``products``
+        are then renamed to ``*.incomplete``.
+    """
+    workdir = deck.parent
+    log = log.resolve()
+    stdout = log.with_name(log.name + ".stdout")
+    for path in products:
+        path.unlink(missing_ok=True)
+    cmd = [*lammps_command(ranks), "-in", deck.name, "-log", str(log), "-screen", "none",
+           "-nocite"]
+    start = time.perf_counter()
+    with stdout.open("w") as out:
+        proc = subprocess.run(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
+                              check=False)
+    wall = time.perf_counter() - start
+    text = log.read_text(errors="replace") if log.exists() else ""
+    version, errors, loops = parse_log(text)
+    problem = None
+    if errors:
+        problem = errors[0]
+    elif proc.returncode != 0:
+        problem = f"engine exited with status {proc.returncode} (see also {stdout})"
+    elif not loops:
+        problem = "engine log has no completed run"
+    elif loops[-1][2] != expected_atoms:
+        problem = f"run ended with {loops[-1][2]} atoms, expected {expected_atoms}"
+    if problem:
+        mark_incomplete(products)
+        raise EngineError(f"LAMMPS run of {deck} failed: {problem}\n  engine log: {log}")
+    missing = [str(p) for p in products if not p.exists()]
+    if missing:
+        raise EngineError(f"LAMMPS run of {deck} wrote no {missing}\n  engine log: {log}")
+    loop_s = sum(t for t, _, _ in loops)
+    return EngineRun(version, wall, sum(s for _, s, _ in loops), loops[-1][2], loop_s)

@@ -1,0 +1,151 @@
+"""The simulation stages of one (system, seed) and one (Γ, f) point: pack, relax, vibrate.
+
+Each stage renders its deck, runs the engine and writes a JSON summary *last*: a run
+directory with a summary is complete, one without is not.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from decks import pack as packing
+from decks.engine import EngineError, mark_incomplete, run_lammps
+from decks.render import render
+
+#: Columns of the vibrate deck's time series file, in order (see templates/vibrate.lmp.j2).
+SERIES_COLUMNS = (
+    "step", "t", "U", "Vy", "p", "y_plate", "v_plate", "com_x", "com_y", "ke", "erot",
+    "plate_overlap",
+)
+#: A disk may sink into the plate by at most this fraction of the smallest radius.
+MAX_PLATE_OVERLAP = 0.5
+#: Steps between checks of the blow-up guard.
+GUARD_EVERY = 1000
+
+
+def write_json(path: Path, payload: dict[str, Any]) -> None:
+    """Write ``payload`` as indented JSON (atomically: a reader never sees half a file)."""
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(payload, indent=2, sort_keys=True) + "\n")
+    tmp.replace(path)
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    return json.loads(Path(path).read_text())
+
+
+def max_speed(params: dict[str, Any]) -> float:
+    """Speed (cm/s) above which the guard halts the engine: a factor times the speed scale."""
+    fall = math.sqrt(2.0 * params["gravity"] * params["insert_height"])
+    scale = max(fall, params.get("peak_plate_speed", 0.0))
+    return params["guards"]["max_speed_factor"] * scale
+
+
+def _deck_context(params: dict[str, Any]) -> dict[str, Any]:
+    return {
+        **params,
+        "skin": 0.2 * params["particles"]["radius_mean"],
+        "max_speed": max_speed(params),
+        "guard_every": GUARD_EVERY,
+        "amplitude": params.get("amplitude", 0.0),
+        "period": 1.0 / params["f"] if "f" in params else 0.0,
+    }
+
+
+def pack(params: dict[str, Any], data_file: Path, meta_file: Path) -> None:
+    """Write the random initial pile of one (system, seed) and its metadata."""
+    meta = packing.pack(params, data_file)
+    write_json(meta_file, {"params": params, "pack": meta})
+
+
+def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, Any]:
+    """Settle the packed disks on the fixed plate and write ``relax.restart``.
+
+    Returns the summary also written to ``workdir/relax.json``.
+    """
+    workdir.mkdir(parents=True, exist_ok=True)
+    deck = workdir / "relax.lmp"
+    restart = workdir / "relax.restart"
+    deck.write_text(render("relax.lmp.j2", {
+        **_deck_context(params),
+        "data_file": str(Path(data_file).resolve()),
+        "restart_file": restart.name,
+    }))
+    run = run_lammps(deck, workdir / "relax.log", params["N"], [restart],
+                     params["engine"]["mpi_ranks"])
+    summary = {"params": params, "engine": run.version, "wall_s": run.wall_s,
+               "steps_per_s": run.steps_per_s, "atoms": run.atoms}
+    write_json(workdir / "relax.json", summary)
+    return summary
+
+
+def check_series(series: np.ndarray, params: dict[str, Any], log: Path) -> None:
+    """Fail loudly on non-finite numbers or disks sunk into the plate."""
+    if series.ndim != 2 or series.shape[1] != len(SERIES_COLUMNS) or len(series) == 0:
+        raise EngineError(f"time series has shape {series.shape}\n  engine log: {log}")
+    bad = ~np.isfinite(series)
+    if bad.any():
+        row = int(np.argwhere(bad)[0, 0])
+        raise EngineError(
+            f"non-finite value in the time series at step {series[row, 0]:g}\n"
+            f"  engine log: {log}"
+        )
+    overlap = series[:, SERIES_COLUMNS.index("plate_overlap")]
+    limit = MAX_PLATE_OVERLAP * params["radius_min"]
+    if overlap.max() > limit:
+        row = int(overlap.argmax())
+        raise EngineError(
+            f"a disk overlaps the plate by {overlap[row]:.3g} cm > {limit:.3g} cm at step "
+            f"{series[row, 0]:g}: the timestep is too large or the plate was passed\n"
+            f"  engine log: {log}"
+        )
+
+
+def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, Any]:
+    """Vibrate the relaxed pile at one (Γ, f) and write series, dumps and summary.
+
+    Files in ``workdir``: ``vibrate.lmp`` (the deck), ``params.json`` (resolved parameters),
+    ``log.lammps``, ``series.txt``, ``dump.lammpstrj.gz`` and, last, ``summary.json``.
+    """
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "summary.json").unlink(missing_ok=True)
+    write_json(workdir / "params.json", params)
+    series_file, dump_file = workdir / "series.txt", workdir / "dump.lammpstrj.gz"
+    deck = workdir / "vibrate.lmp"
+    deck.write_text(render("vibrate.lmp.j2", {
+        **_deck_context(params),
+        "restart_file": str(Path(restart).resolve()),
+        "series_file": series_file.name,
+        "dump_file": dump_file.name,
+        "thermo_every": params["steps_per_period"],
+    }))
+    log = workdir / "log.lammps"
+    products = [series_file, dump_file]
+    start = time.perf_counter()
+    run = run_lammps(deck, log, params["N"], products, params["engine"]["mpi_ranks"])
+    series = np.loadtxt(series_file, comments="#", ndmin=2)
+    try:
+        check_series(series, params, log)
+    except EngineError:
+        mark_incomplete(products)
+        raise
+    summary = {
+        "system": params["system"], "seed": params["seed"],
+        "Gamma": params["Gamma"], "f": params["f"], "amplitude": params["amplitude"],
+        "phase_convention": params["phase_convention"],
+        "engine": run.version, "atoms": run.atoms, "steps": run.steps,
+        "steps_per_s": run.steps_per_s, "engine_wall_s": run.wall_s,
+        "wall_s": time.perf_counter() - start,
+        "series_rows": int(len(series)),
+        "max_plate_overlap": float(series[:, SERIES_COLUMNS.index("plate_overlap")].max()),
+        "bytes": {p.name: p.stat().st_size for p in products},
+        "complete": True,
+    }
+    write_json(workdir / "summary.json", summary)
+    return summary

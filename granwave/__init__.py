@@ -1,0 +1,1 @@
+"""granwave: surface waves in a vertically vibrated 2-D granular layer (CGS units)."""

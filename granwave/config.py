@@ -1,0 +1,251 @@
+"""Load, validate and resolve a granwave configuration.
+
+``load_config`` is called by the Snakefile before any job is scheduled: a bad key or value
+raises :class:`ConfigError` naming every offending key and value, so nothing starts and
+nothing already computed is touched. The schema (``schema.yaml``) owns every default.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import dataclass
+from functools import cache
+from pathlib import Path
+from typing import Any
+
+import jsonschema
+import yaml
+
+from granwave import physics
+
+SCHEMA_PATH = Path(__file__).with_name("schema.yaml")
+
+#: Random sequential insertion of disks jams near area fraction 0.547; stay clearly below.
+MAX_PACK_FRACTION = 0.45
+
+
+class ConfigError(ValueError):
+    """Invalid configuration; the message lists each offending key and value."""
+
+    def __init__(self, problems: list[str]):
+        self.problems = problems
+        super().__init__("invalid granwave config:\n  - " + "\n  - ".join(problems))
+
+
+@cache
+def schema() -> dict[str, Any]:
+    """The JSON Schema (draft 2020-12) of a granwave config."""
+    return yaml.safe_load(SCHEMA_PATH.read_text())
+
+
+def _key(path) -> str:
+    return ".".join(str(p) for p in path) or "<top level>"
+
+
+def _describe(error: jsonschema.ValidationError) -> str:
+    """One line per schema violation: the dotted key, the value, what was expected."""
+    if error.validator == "additionalProperties":
+        allowed = sorted(error.schema.get("properties", {}))
+        extra = sorted(set(error.instance) - set(allowed))
+        where = _key(error.absolute_path)
+        keys = ", ".join(f"'{_key([*error.absolute_path, k])}'" for k in extra)
+        hint = f" (known keys here: {', '.join(allowed)})" if allowed else ""
+        return f"unknown config key {keys} under {where}{hint}"
+    if error.validator == "required":
+        return f"config key '{_key(error.absolute_path)}': {error.message}"
+    if error.validator == "uniqueItems":
+        return (
+            f"config key '{_key(error.absolute_path)}' = {error.instance!r} "
+            "has duplicate entries"
+        )
+    return f"config key '{_key(error.absolute_path)}' = {error.instance!r}: {error.message}"
+
+
+def _fill_defaults(node: Any, node_schema: dict[str, Any]) -> None:
+    """Insert schema defaults into ``node`` in place, depth first."""
+    if not isinstance(node, dict):
+        return
+    for name, sub in node_schema.get("properties", {}).items():
+        if name not in node and "default" in sub:
+            node[name] = copy.deepcopy(sub["default"])
+        if name in node:
+            _fill_defaults(node[name], sub)
+    extra = node_schema.get("additionalProperties")
+    if isinstance(extra, dict):
+        for name, value in node.items():
+            if name not in node_schema.get("properties", {}):
+                _fill_defaults(value, extra)
+
+
+def point_key(gamma: float, f: float) -> str:
+    """Directory name of one (Γ, f) point, e.g. ``G2.5_f10``."""
+    return f"G{gamma:.6g}_f{f:.6g}"
+
+
+def mean_disk_area(particles: dict[str, Any]) -> float:
+    """<π a²> (cm²) of the untruncated Gaussian: π (mean² + std²); truncation changes it <1%."""
+    return math.pi * (particles["radius_mean"] ** 2 + particles["radius_std"] ** 2)
+
+
+def radius_bounds(particles: dict[str, Any]) -> tuple[float, float]:
+    """(smallest, largest) radius (cm) the truncated Gaussian can produce."""
+    half = particles["radius_cut_sigma"] * particles["radius_std"]
+    return particles["radius_mean"] - half, particles["radius_mean"] + half
+
+
+def insert_height(cfg: dict[str, Any], system: str) -> float:
+    """Height (cm) of the insertion region of ``system``: set, or derived from pack_fraction."""
+    sysc = cfg["systems"][system]
+    if "insert_height" in sysc:
+        return float(sysc["insert_height"])
+    area = sysc["N"] * mean_disk_area(cfg["particles"])
+    return area / (sysc["W"] * cfg["relax"]["pack_fraction"])
+
+
+def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
+    """Checks a schema cannot express: they need several values at once."""
+    problems: list[str] = []
+    p = cfg["particles"]
+    r_min, r_max = radius_bounds(p)
+    if r_min <= 0:
+        problems.append(
+            f"config key 'particles.radius_cut_sigma' = {p['radius_cut_sigma']!r} allows radius "
+            f"{p['radius_mean']} - {p['radius_cut_sigma']}*{p['radius_std']} = {r_min:.4g} <= 0"
+        )
+    for name, sysc in cfg["systems"].items():
+        if sysc["W"] < 4 * r_max:
+            problems.append(
+                f"config key 'systems.{name}.W' = {sysc['W']!r} is narrower than two of the "
+                f"largest disks (4 * r_max = {4 * r_max:.4g} cm)"
+            )
+        height = insert_height(cfg, name)
+        fraction = sysc["N"] * mean_disk_area(p) / (sysc["W"] * height)
+        if fraction > MAX_PACK_FRACTION:
+            problems.append(
+                f"config key 'systems.{name}.N' = {sysc['N']!r} cannot fit the insertion region "
+                f"{sysc['W']} x {height:.4g} cm (area fraction {fraction:.3f} > "
+                f"{MAX_PACK_FRACTION})"
+            )
+        keys = [point_key(g, f) for g in sysc["Gamma"] for f in sysc["f"]]
+        if len(set(keys)) != len(keys):
+            problems.append(
+                f"config keys 'systems.{name}.Gamma' = {sysc['Gamma']!r} / "
+                f"'systems.{name}.f' = {sysc['f']!r} have values equal to 6 digits"
+            )
+    fig = cfg["figures"]
+    if fig["system"] not in cfg["systems"]:
+        problems.append(
+            f"config key 'figures.system' = {fig['system']!r} is not one of the systems "
+            f"({', '.join(cfg['systems'])})"
+        )
+    else:
+        swept = cfg["systems"][fig["system"]]["Gamma"]
+        missing = [g for g in fig["U_t_gammas"] if g not in swept]
+        if missing:
+            problems.append(
+                f"config key 'figures.U_t_gammas' = {fig['U_t_gammas']!r}: {missing!r} not in "
+                f"systems.{fig['system']}.Gamma"
+            )
+    return problems
+
+
+def load_config(source: dict[str, Any] | str | Path) -> dict[str, Any]:
+    """Validate a config (a mapping or a YAML path) and return it with defaults filled.
+
+    Raises
+    ------
+    ConfigError
+        Listing every unknown key, wrong type, out-of-range or inconsistent value.
+    """
+    if isinstance(source, str | Path):
+        raw = yaml.safe_load(Path(source).read_text()) or {}
+    else:
+        raw = copy.deepcopy(dict(source))
+    validator = jsonschema.Draft202012Validator(schema())
+    errors = sorted(validator.iter_errors(raw), key=lambda e: list(map(str, e.absolute_path)))
+    if errors:
+        raise ConfigError([_describe(e) for e in errors])
+    _fill_defaults(raw, schema())
+    problems = _semantic_problems(raw)
+    if problems:
+        raise ConfigError(problems)
+    return raw
+
+
+@dataclass(frozen=True)
+class Point:
+    """One vibrated run: a system, a seed and a (Γ, f) pair."""
+
+    system: str
+    seed: int
+    gamma: float
+    f: float
+
+    @property
+    def key(self) -> str:
+        return point_key(self.gamma, self.f)
+
+
+def points(cfg: dict[str, Any]) -> list[Point]:
+    """Every (system, seed, Γ, f) the config asks for, in config order."""
+    return [
+        Point(name, seed, float(g), float(f))
+        for name, sysc in cfg["systems"].items()
+        for seed in cfg["seeds"]
+        for f in sysc["f"]
+        for g in sysc["Gamma"]
+    ]
+
+
+def find_point(cfg: dict[str, Any], system: str, seed: int, key: str) -> Point:
+    """The :class:`Point` whose directory name is ``key``."""
+    for pt in points(cfg):
+        if (pt.system, pt.seed, pt.key) == (system, int(seed), key):
+            return pt
+    raise KeyError(f"no point {system}/seed{seed}/{key} in the config")
+
+
+def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
+    """Everything that determines the relaxed pile of ``system`` and ``seed`` (not Γ, f)."""
+    sysc = cfg["systems"][system]
+    r_min, r_max = radius_bounds(cfg["particles"])
+    return {
+        "system": system,
+        "seed": int(seed),
+        "W": float(sysc["W"]),
+        "N": int(sysc["N"]),
+        "insert_height": insert_height(cfg, system),
+        "particles": dict(cfg["particles"]),
+        "radius_min": r_min,
+        "radius_max": r_max,
+        "contact": dict(cfg["contact"]),
+        "gravity": float(cfg["gravity"]),
+        "timestep": float(cfg["timestep"]),
+        "relax": dict(cfg["relax"]),
+        "engine": dict(cfg["engine"]),
+        "guards": dict(cfg["guards"]),
+    }
+
+
+def vibrate_params(cfg: dict[str, Any], point: Point) -> dict[str, Any]:
+    """Everything that determines one vibrated run, including the derived plate motion."""
+    params = relax_params(cfg, point.system, point.seed)
+    amplitude = physics.plate_amplitude(point.gamma, point.f, params["gravity"])
+    steps_per_period = round(1.0 / (point.f * params["timestep"]))
+    vib = cfg["vibrate"]
+    params.update(
+        {
+            "Gamma": point.gamma,
+            "f": point.f,
+            "amplitude": amplitude,
+            "peak_plate_speed": physics.peak_plate_speed(amplitude, point.f),
+            "phase_convention": physics.PLATE_PHASE_CONVENTION,
+            "steps_per_period": steps_per_period,
+            "steps": round(vib["periods"] * steps_per_period),
+            "series_every": int(vib["series_every"]),
+            "dump_every": max(1, steps_per_period // vib["dumps_per_period"]),
+            "vibrate": dict(vib),
+        }
+    )
+    return params

@@ -1,0 +1,215 @@
+# The one source of truth for granwave's configuration: every key, its type, its unit and
+# its default. config.yaml (and the profiles in config/) only override what differs.
+# CGS units throughout. Validated by granwave.config.load_config before any job starts.
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: granwave configuration
+type: object
+additionalProperties: false
+properties:
+  particles:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      radius_mean:
+        description: Mean disk radius (cm).
+        type: number
+        exclusiveMinimum: 0
+        default: 0.1
+      radius_std:
+        description: Standard deviation of the Gaussian radius distribution (cm).
+        type: number
+        minimum: 0
+        default: 0.02
+      radius_cut_sigma:
+        description: >
+          The Gaussian is truncated to mean ± cut·std (redrawn outside); mean − cut·std must
+          stay > 0. Reported in every run's metadata.
+        type: number
+        exclusiveMinimum: 0
+        default: 3.0
+      areal_density:
+        description: Areal mass density ρ (g/cm²); m = ρ π a².
+        type: number
+        exclusiveMinimum: 0
+        default: 5.0
+  contact:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      k_n:
+        description: Normal spring constant (dyn/cm).
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0e+7
+      k_s:
+        description: Shear (history) spring constant (dyn/cm).
+        type: number
+        exclusiveMinimum: 0
+        default: 1.0e+7
+      gamma_n:
+        description: Mass-scaled normal damping γ (1/s); F = −γ m_e v_n.
+        type: number
+        minimum: 0
+        default: 1.0e+4
+      mu:
+        description: Coulomb friction coefficient (disk–disk and disk–plate).
+        type: number
+        minimum: 0
+        default: 0.2
+  gravity:
+    description: Gravitational acceleration g (cm/s²), pointing down (−y).
+    type: number
+    exclusiveMinimum: 0
+    default: 981.0
+  timestep:
+    description: MD timestep (s).
+    type: number
+    exclusiveMinimum: 0
+    default: 5.0e-7
+  relax:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      steps:
+        description: Steps of settling on the fixed plate (once per system and seed).
+        type: integer
+        minimum: 1
+        default: 1000000
+      pack_fraction:
+        description: >
+          Area fraction of the random insertion region; its height is
+          N <π a²> / (W · pack_fraction) unless a system sets insert_height. Random
+          sequential insertion jams near 0.547, so at most 0.45 is allowed.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 0.45
+        default: 0.3
+      thermo_every:
+        description: Steps between rows of the relaxation's kinetic-energy log.
+        type: integer
+        minimum: 1
+        default: 10000
+  vibrate:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      periods:
+        description: Vibration periods simulated per (Γ, f) point.
+        type: number
+        exclusiveMinimum: 0
+        default: 30
+      series_every:
+        description: >
+          Steps between rows of the in-engine time series (U, p, plate, centre of mass).
+          The default 100 steps (5e-5 s) resolves a 600-step contact in 6 samples.
+        type: integer
+        minimum: 1
+        default: 100
+      dumps_per_period:
+        description: Per-atom snapshots per vibration period (fields, U_a, waves).
+        type: integer
+        minimum: 1
+        default: 40
+  engine:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      name:
+        description: Simulation engine.
+        enum: [lammps]
+        default: lammps
+      mpi_ranks:
+        description: MPI ranks per engine run (1 runs without mpirun).
+        type: integer
+        minimum: 1
+        default: 1
+  guards:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      max_speed_factor:
+        description: >
+          The engine halts with an error when any disk is faster than this many times the
+          scene's speed scale (the peak plate speed when vibrating, the free-fall speed
+          from the insertion height when relaxing): a kinetic-energy blow-up.
+        type: number
+        exclusiveMinimum: 1
+        default: 20
+  seeds:
+    description: Random seeds; each gives an independent initial pile.
+    type: array
+    minItems: 1
+    uniqueItems: true
+    items: {type: integer, minimum: 1}
+    default: [1]
+  systems:
+    description: >
+      Named scenes; each is packed and relaxed once per seed, then vibrated at every
+      (Gamma, f) pair of its sweep.
+    type: object
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_-]*$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [W, N, Gamma, f]
+      properties:
+        W:
+          description: Plate width (cm), periodic in x.
+          type: number
+          exclusiveMinimum: 0
+        N:
+          description: Number of disks.
+          type: integer
+          minimum: 1
+        insert_height:
+          description: Height (cm) of the random insertion region above the plate.
+          type: number
+          exclusiveMinimum: 0
+        Gamma:
+          description: Dimensionless peak accelerations Γ = 4π² A f² / g to run.
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items: {type: number, exclusiveMinimum: 0}
+        f:
+          description: Vibration frequencies (Hz) to run.
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items: {type: number, exclusiveMinimum: 0}
+  analysis:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      bin_width:
+        description: Width (cm) of the periodic x bins of the fields.
+        type: number
+        exclusiveMinimum: 0
+        default: 0.4
+  figures:
+    type: object
+    additionalProperties: false
+    default: {}
+    properties:
+      system:
+        description: Which system the paper's figures are drawn from.
+        type: string
+        default: main
+      U_t_gammas:
+        description: Γ values of Fig. 1 (U(t), p(t)); each curve is offset for clarity.
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: [2, 3]
+      periods_shown:
+        description: Periods of Fig. 1.
+        type: number
+        exclusiveMinimum: 0
+        default: 10
