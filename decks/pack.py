@@ -22,7 +22,7 @@ def truncated_gaussian_radii(
     radii = np.empty(0)
     rejected = 0
     while radii.size < n:
-        draw = rng.normal(mean, std, size=2 * (n - radii.size) + 8)
+        draw = rng.normal(mean, std, size=n - radii.size)
         ok = (draw >= lo) & (draw <= hi)
         rejected += int((~ok).sum())
         radii = np.concatenate([radii, draw[ok]])

@@ -1,0 +1,106 @@
+"""Real LAMMPS runs of a tiny pile: outputs exist, are physical and fail loudly."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from analysis.readers import read_series
+from decks import stages
+from decks.engine import EngineError
+from granwave import physics
+from granwave.config import Point, load_config, vibrate_params
+from tests.conftest import tiny_config
+
+
+def test_relaxed_pile_comes_to_rest(relaxed):
+    log = (relaxed.parent / "relax.log").read_text()
+    rows = [ln.split() for ln in log.splitlines() if ln.strip().startswith("300000 ")]
+    ke = float(rows[-1][3])
+    mass = 40 * float(physics.disk_mass(0.1, 5.0))
+    # SPEC.md: typical speed at the end of relaxation ~1e-2 cm/s; here a short relax
+    typical_speed = np.sqrt(2 * ke / mass)
+    assert typical_speed < 0.5, typical_speed
+
+
+def test_vibrated_run_outputs(vibrated):
+    summary = json.loads((vibrated / "summary.json").read_text())
+    params = json.loads((vibrated / "params.json").read_text())
+    assert summary["complete"] and summary["atoms"] == 40
+    assert summary["engine"].startswith("LAMMPS (22 Jul 2025")
+    s = read_series(vibrated / "series.txt")
+    assert s["t"][0] == 0.0
+    assert s["t"][-1] == pytest.approx(0.1)
+    # the plate follows the recorded phase convention A (1 - cos 2πft)
+    expected = physics.plate_position(s["t"], params["amplitude"], 10.0)
+    np.testing.assert_allclose(s["y_plate"], expected, atol=1e-12)
+    # no disk sinks into the plate by more than a few hundredths of a radius
+    assert s["plate_overlap"].max() < 0.05 * 0.1
+    # while the plate accelerates upward (first quarter period), it carries the pile:
+    # the pile's centre of mass rises with the plate to within the contact compression
+    early = s["t"] < 0.02
+    rise = s["com_y"][early] - s["com_y"][0]
+    np.testing.assert_allclose(rise, s["y_plate"][early], atol=2e-3)
+    # at t = 0 the pile rests on the plate: p = M g (radii drawn with <a²> = μ² + σ²)
+    mass = 40 * float(physics.disk_mass(0.1, 5.0)) * (1 + 0.2**2)
+    assert s["p"][0] == pytest.approx(mass * 981.0, rel=0.05)
+    # while carried, the plate pushes M (g + a_plate): compare means over the window, which
+    # averages out the pile's internal elastic ringing (10 % covers radius sampling and it)
+    a_plate = params["amplitude"] * (2 * np.pi * 10.0) ** 2 * np.cos(2 * np.pi * 10.0 * s["t"])
+    assert s["p"][early].mean() == pytest.approx(mass * (981.0 + a_plate[early]).mean(),
+                                                 rel=0.1)
+
+def test_disk_on_plate_rides_with_it(vibrated):
+    """A disk touching the plate early in the period sits at y_plate + a (phase check)."""
+    import gzip
+
+    text = gzip.open(vibrated / "dump.lammpstrj.gz", "rt").read().split("ITEM: TIMESTEP\n")
+    frame = text[2].splitlines()  # step 5000: t = T/40, plate accelerating upward
+    step = int(frame[0])
+    n = int(frame[2])
+    atoms = np.array([ln.split() for ln in frame[8:8 + n]], dtype=float)
+    params = json.loads((vibrated / "params.json").read_text())
+    t = step * params["timestep"]
+    bottom = (atoms[:, 4] - atoms[:, 1]).min()
+    assert bottom == pytest.approx(float(physics.plate_position(t, params["amplitude"], 10.0)),
+                                   abs=2e-3)
+
+
+def test_same_seed_same_numbers(tiny_cfg, relaxed, vibrated, tmp_path):
+    stages.vibrate(vibrate_params(tiny_cfg, Point("tiny", 1, 3.0, 10.0)), relaxed, tmp_path)
+    assert (tmp_path / "series.txt").read_bytes() == (vibrated / "series.txt").read_bytes()
+
+
+def test_blow_up_fails_loudly_and_leaves_nothing_complete(relaxed, tmp_path):
+    cfg = load_config(tiny_config(guards={"max_speed_factor": 1.01}))
+    params = vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0))
+    # the guard trips as soon as any disk exceeds 1.01 × the speed scale: force it by
+    # shaking at Γ = 3 with a guard set below the speed the plate itself reaches
+    params["guards"]["max_speed_factor"] = 0.05
+    with pytest.raises(EngineError, match="engine log: .*log.lammps") as err:
+        stages.vibrate(params, relaxed, tmp_path)
+    assert "Fix halt" in str(err.value) or "halt" in str(err.value).lower()
+    assert not (tmp_path / "summary.json").exists()
+    assert not (tmp_path / "series.txt").exists()
+    assert (tmp_path / "series.txt.incomplete").exists()
+
+
+def test_bad_restart_fails_loudly(tiny_cfg, tmp_path):
+    bogus = tmp_path / "missing.restart"
+    with pytest.raises(EngineError, match="engine log"):
+        stages.vibrate(vibrate_params(tiny_cfg, Point("tiny", 1, 3.0, 10.0)), bogus,
+                       tmp_path / "run")
+    assert not (tmp_path / "run" / "summary.json").exists()
+
+
+def test_sunk_disk_is_detected():
+    params = {"radius_min": 0.04}
+    series = np.zeros((3, len(stages.SERIES_COLUMNS)))
+    series[1, stages.SERIES_COLUMNS.index("plate_overlap")] = 0.03
+    with pytest.raises(EngineError, match="overlaps the plate"):
+        stages.check_series(series, params, "log")
+    series[1, 3] = np.nan
+    with pytest.raises(EngineError, match="non-finite"):
+        stages.check_series(series, params, "log")

@@ -1,0 +1,80 @@
+"""The Snakemake DAG end to end on the quick profile, on the real engine."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+
+import pandas as pd
+import pytest
+import yaml
+
+from tests.conftest import ROOT
+
+
+def snakemake(workdir, *args, check=True):
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
+           "--directory", str(workdir), "--configfile", str(workdir / "config.yaml"),
+           "--cores", "2", *args]
+    proc = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if check and proc.returncode != 0:
+        raise AssertionError(f"snakemake failed:\n{proc.stdout}\n{proc.stderr}")
+    return proc
+
+
+def planned_jobs(workdir) -> dict[str, int]:
+    """{rule: count} of a dry run."""
+    out = snakemake(workdir, "-n", "--quiet", "rules").stdout
+    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", out, re.M)
+            if m[1] != "total"}
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    work = tmp_path_factory.mktemp("quick")
+    (work / "config.yaml").write_text((ROOT / "config" / "quick.yaml").read_text())
+    snakemake(work)
+    return work
+
+
+def test_quick_profile_end_to_end(quick_run):
+    table = pd.read_csv(quick_run / "results" / "aggregate.csv")
+    assert len(table) == 3
+    assert set(table["system"]) == {"main", "tube"}
+    run = quick_run / "results" / "main" / "seed1" / "G3_f10"
+    for name in ("vibrate.lmp", "params.json", "log.lammps", "series.txt",
+                 "dump.lammpstrj.gz", "summary.json", "observables.json", "U_p.csv"):
+        assert (run / name).stat().st_size > 0, name
+    assert (quick_run / "figures" / "fig1_U_t.png").stat().st_size > 10_000
+    # nothing left to do
+    assert planned_jobs(quick_run) == {}
+
+
+def test_adding_a_gamma_schedules_only_the_new_point(quick_run):
+    cfg = yaml.safe_load((quick_run / "config.yaml").read_text())
+    cfg["systems"]["main"]["Gamma"].append(2.5)
+    (quick_run / "config.yaml").write_text(yaml.safe_dump(cfg))
+    try:
+        jobs = planned_jobs(quick_run)
+    finally:
+        cfg["systems"]["main"]["Gamma"].remove(2.5)
+        (quick_run / "config.yaml").write_text(yaml.safe_dump(cfg))
+    # no re-pack or re-relax, one new simulation; the sweep-level tables and figures redo
+    assert jobs == {"vibrate": 1, "analyse": 1, "aggregate": 1, "figures": 1, "all": 1}
+
+
+def test_bad_config_stops_before_any_job_and_keeps_results(quick_run):
+    before = sorted(p.relative_to(quick_run) for p in (quick_run / "results").rglob("*"))
+    good = (quick_run / "config.yaml").read_text()
+    cfg = yaml.safe_load(good)
+    cfg["systems"]["main"]["N"] = -100
+    (quick_run / "config.yaml").write_text(yaml.safe_dump(cfg))
+    try:
+        proc = snakemake(quick_run, check=False)
+    finally:
+        (quick_run / "config.yaml").write_text(good)
+    assert proc.returncode != 0
+    assert "systems.main.N" in proc.stderr + proc.stdout and "-100" in proc.stderr + proc.stdout
+    after = sorted(p.relative_to(quick_run) for p in (quick_run / "results").rglob("*"))
+    assert after == before
