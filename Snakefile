@@ -30,9 +30,13 @@ def point_of(w):
     return find_point(CFG, w.system, int(w.seed), w.point)
 
 
+report: "report/workflow.rst"
+
+
 rule all:
     input:
         "results/aggregate.csv",
+        "results/correlations.csv",
         FIGURES,
 
 
@@ -82,30 +86,29 @@ rule analyse:
     input:
         rules.vibrate.output,
     output:
-        obs=f"{RUN}/observables.json",
-        series=f"{RUN}/U_p.csv",
+        [f"{RUN}/{name}" for name in pipeline.RUN_OUTPUTS],
     params:
         opts=CFG["analysis"],
     run:
-        pipeline.analyse_run(Path(output.obs).parent, Path(output.obs), Path(output.series),
-                             params.opts)
+        pipeline.analyse_run(Path(output[0]).parent, params.opts)
 
 
 rule aggregate:
     input:
         [f"{run_dir(pt)}/observables.json" for pt in POINTS],
     output:
-        "results/aggregate.csv",
+        table=report("results/aggregate.csv", category="Tables"),
+        corr=report("results/correlations.csv", category="Tables"),
     run:
-        pipeline.aggregate([Path(p) for p in input], Path(output[0]))
+        pipeline.aggregate([Path(p) for p in input], Path(output.table), Path(output.corr))
 
 
 rule figures:
     input:
         table="results/aggregate.csv",
-        runs=[f"{run_dir(pt)}/U_p.csv" for pt in POINTS],
+        runs=[f"{run_dir(pt)}/{name}" for pt in POINTS for name in pipeline.RUN_OUTPUTS],
     output:
-        FIGURES,
+        [report(p, category="Figures") for p in FIGURES],
     params:
         fig=CFG["figures"],
     run:

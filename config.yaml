@@ -26,4 +26,7 @@ vibrate:
 
 figures:
   system: main
-  U_t_gammas: [2.0, 3.0]
+  U_t_gammas: [2.0, 3.0]      # Fig. 1
+  spacetime_gamma: 3.0        # Fig. 2
+  U_a_gammas: [2.0, 3.0, 4.0] # Fig. 3
+  c_t_gammas: [2.0, 3.0, 4.0]

@@ -1,7 +1,11 @@
-"""The paper's figures, drawn from the per-run CSVs and the aggregate table."""
+"""The paper's figures, drawn from the per-run files and the aggregate table.
+
+Which Γ values feed which figure is config (``figures:`` in config.yaml), not code.
+"""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -9,17 +13,16 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from analysis.fields import FIELD_NAMES  # noqa: E402
 from granwave.config import point_key  # noqa: E402
 
-#: Figure stems; each is written as PDF and PNG.
-STEMS = ("fig1_U_t",)
-
-
-def figure_files(folder: str) -> list[str]:
-    """Every file the figures rule writes."""
-    return [f"{folder}/{stem}.{ext}" for stem in STEMS for ext in ("pdf", "png")]
+FIELD_LABELS = {"Vx": "V_x", "Vy": "V_y", "m": "m", "h": "h",
+                "dVx": "∂xV_x", "dVy": "∂xV_y", "dm": "∂xm", "dh": "∂xh"}
+STATE_MARKERS = {"none": ("o", "0.6"), "f/2": ("s", "tab:red"), "f/4": ("D", "tab:blue"),
+                 "other": ("^", "tab:green"), "undetermined": ("x", "k")}
 
 
 def _save(fig: plt.Figure, folder: Path, stem: str) -> None:
@@ -29,17 +32,27 @@ def _save(fig: plt.Figure, folder: Path, stem: str) -> None:
     plt.close(fig)
 
 
-def fig_u_t(results: Path, out: Path, opts: dict[str, Any], table: pd.DataFrame) -> None:
+def _run(results: Path, opts: dict[str, Any], table: pd.DataFrame, gamma: float) -> Path:
+    """Run directory of ``gamma`` in the figure system (lowest seed, first f)."""
+    rows = table[(table["system"] == opts["system"]) & np.isclose(table["Gamma"], gamma)]
+    row = rows.sort_values(["seed", "f"]).iloc[0]
+    return results / opts["system"] / f"seed{int(row['seed'])}" / point_key(gamma, row["f"])
+
+
+def _by_gamma(table: pd.DataFrame, opts: dict[str, Any]) -> pd.DataFrame:
+    """The figure system's rows at its first frequency, averaged over seeds."""
+    rows = table[table["system"] == opts["system"]]
+    rows = rows[rows["f"] == rows["f"].min()]
+    return rows.groupby("Gamma").mean(numeric_only=True).reset_index()
+
+
+def fig_u_t(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
     """Fig. 1: U(t)/(2πAf) over the first periods for the chosen Γ (offset), with p(t)."""
     fig, (ax_u, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(7, 5.5),
                                      gridspec_kw={"height_ratios": [2, 1]})
-    rows = table[table["system"] == opts["system"]]
-    seed = int(rows["seed"].min())
     offset = 0.0
     for gamma in opts["U_t_gammas"]:
-        f = float(rows.loc[rows["Gamma"] == gamma, "f"].iloc[0])
-        run = results / opts["system"] / f"seed{seed}" / point_key(gamma, f)
-        d = pd.read_csv(run / "U_p.csv")
+        d = pd.read_csv(_run(results, opts, table, gamma) / "U_p.csv")
         d = d[d["t_over_T"] <= opts["periods_shown"]]
         ax_u.plot(d["t_over_T"], d["U"] + offset, lw=0.8,
                   label=f"Γ = {gamma:g}" + (f" (+{offset:.2f})" if offset else ""))
@@ -49,11 +62,140 @@ def fig_u_t(results: Path, out: Path, opts: dict[str, Any], table: pd.DataFrame)
     ax_u.legend(frameon=False)
     ax_p.set_ylabel("p(t) / W  (dyn/cm)")
     ax_p.set_xlabel("t / T")
+    ax_p.legend(frameon=False)
     ax_u.set_title(f"Mean horizontal speed and plate force, system '{opts['system']}'")
-    _save(fig, out, "fig1_U_t")
+    return fig
+
+
+def fig_spacetime(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """Fig. 2: V_x(x, t)/(2πAf) as a space–time image."""
+    gamma = opts["spacetime_gamma"]
+    d = np.load(_run(results, opts, table, gamma) / "fields.npz")
+    fig, ax = plt.subplots(figsize=(6.5, 5))
+    lim = float(np.nanpercentile(np.abs(d["Vx"]), 99)) or 1.0
+    dx = float(d["x"][1] - d["x"][0]) if d["x"].size > 1 else 1.0
+    im = ax.imshow(d["Vx"], origin="lower", aspect="auto", cmap="RdBu_r", vmin=-lim, vmax=lim,
+                   extent=[0, d["x"][-1] + dx / 2, d["t_over_T"][0], d["t_over_T"][-1]])
+    fig.colorbar(im, ax=ax, label="V_x / (2πAf)")
+    ax.set_xlabel("x (cm)")
+    ax.set_ylabel("t / T")
+    ax.set_title(f"Horizontal velocity field, Γ = {gamma:g}")
+    return fig
+
+
+def fig_u_a(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """Fig. 3: U_a(t), aligned and peak-normalised, with the half-life τ marked."""
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for gamma in opts["U_a_gammas"]:
+        run = _run(results, opts, table, gamma)
+        d = pd.read_csv(run / "U_a.csv")
+        obs = pd.read_json(run / "observables.json", typ="series")
+        (line,) = ax.plot(d["t_over_T"], d["U_a"], label=f"Γ = {gamma:g}: τ/T = "
+                          f"{obs['tau_over_T']:.3f}")
+        ax.plot([obs["tau_over_T"]], [0.5], "o", color=line.get_color())
+    ax.axhline(0.5, color="0.7", lw=0.8, ls="--")
+    ax.set_xlabel("t / T after the U peak")
+    ax.set_ylabel("U_a")
+    ax.set_title("Aligned decay of U after each collision (τ: half-life)")
+    ax.legend(frameon=False)
+    return fig
+
+
+def fig_peaks(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """Peak of U per collision and the pile–plate collision velocity vs Γ."""
+    d = _by_gamma(table, opts)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    ax.errorbar(d["Gamma"], d["peak_U"], d["peak_U_err"], marker="o", capsize=3,
+                label="peak U / (2πAf)")
+    ax.errorbar(d["Gamma"], d["collision_velocity"], d["collision_velocity_err"], marker="s",
+                capsize=3, label="collision velocity / (2πAf)")
+    ax.set_xlabel("Γ")
+    ax.set_ylabel("velocity / (2πAf)")
+    ax.set_title("Peak horizontal speed and pile–plate collision velocity")
+    ax.legend(frameon=False)
+    return fig
+
+
+def fig_tau(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """Decay time τ/T vs Γ."""
+    d = _by_gamma(table, opts)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    ax.errorbar(d["Gamma"], d["tau_over_T"], d["tau_err_over_T"], marker="o", capsize=3)
+    ax.set_xlabel("Γ")
+    ax.set_ylabel("τ / T")
+    ax.set_title("Half-life of the horizontal speed after a collision")
+    return fig
+
+
+def fig_phase(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """The (Γ, f) phase diagram: wave state per run, τ/T beside each point."""
+    rows = table[table["system"] == opts["system"]]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for state, (marker, colour) in STATE_MARKERS.items():
+        sel = rows[rows["wave_state"] == state]
+        if len(sel):
+            ax.scatter(sel["Gamma"], sel["f"], marker=marker, color=colour, s=60, label=state)
+    for _, r in rows.iterrows():
+        if np.isfinite(r["tau_over_T"]):
+            ax.annotate(f"{r['tau_over_T']:.2f}", (r["Gamma"], r["f"]), fontsize=7,
+                        xytext=(0, 7), textcoords="offset points", ha="center")
+    ax.set_xlabel("Γ")
+    ax.set_ylabel("f (Hz)")
+    ax.set_title("Wave state (markers) and τ/T (numbers)")
+    ax.legend(frameon=False, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.15))
+    return fig
+
+
+def fig_c_t(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """c(t)/c(0), the horizontal velocity autocorrelation."""
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for gamma in opts["c_t_gammas"]:
+        d = pd.read_csv(_run(results, opts, table, gamma) / "c_t.csv")
+        ax.plot(d["t_over_T"], d["c_norm"], label=f"Γ = {gamma:g}")
+    ax.axhline(0, color="0.7", lw=0.8)
+    ax.set_xlabel("t / T")
+    ax.set_ylabel("c(t) / c(0)")
+    ax.set_title("Horizontal velocity autocorrelation <v_x(0) v_x(t)>")
+    ax.legend(frameon=False)
+    return fig
+
+
+def fig_correlations(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """Pearson r between V_x just after a collision and each field just before it."""
+    d = _by_gamma(table, opts)
+    d = d[d["n_correlation_collisions"] > 0]
+    values = d[[f"r_{n}" for n in FIELD_NAMES]].to_numpy()
+    fig, ax = plt.subplots(figsize=(7, 0.6 * max(len(d), 2) + 1.5))
+    im = ax.imshow(values, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
+    for (i, j), v in np.ndenumerate(values):
+        ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=8)
+    ax.set_xticks(range(len(FIELD_NAMES)), [FIELD_LABELS[n] for n in FIELD_NAMES])
+    ax.set_yticks(range(len(d)), [f"Γ = {g:g}" for g in d["Gamma"]])
+    fig.colorbar(im, ax=ax, label="r( V_x(t_a), field(t_b) )")
+    ax.set_title("Correlation of V_x after a collision with the fields before it")
+    return fig
+
+
+#: Figure stem → drawing function; each stem is written as PDF and PNG.
+FIGURES: dict[str, Callable[[Path, dict[str, Any], pd.DataFrame], plt.Figure]] = {
+    "fig1_U_t": fig_u_t,
+    "fig2_Vx_spacetime": fig_spacetime,
+    "fig3_U_a": fig_u_a,
+    "fig4_peak_U_collision_velocity": fig_peaks,
+    "fig5_tau": fig_tau,
+    "fig6_phase_diagram": fig_phase,
+    "fig7_c_t": fig_c_t,
+    "fig8_correlations": fig_correlations,
+}
+
+
+def figure_files(folder: str) -> list[str]:
+    """Every file the figures rule writes."""
+    return [f"{folder}/{stem}.{ext}" for stem in FIGURES for ext in ("pdf", "png")]
 
 
 def draw_all(table_csv: Path, results: Path, out: Path, opts: dict[str, Any]) -> None:
-    """Draw every figure of :data:`STEMS` into ``out``."""
+    """Draw every figure of :data:`FIGURES` into ``out``."""
     table = pd.read_csv(table_csv)
-    fig_u_t(results, out, opts, table)
+    for stem, draw in FIGURES.items():
+        _save(draw(results, opts, table), out, stem)

@@ -1,4 +1,17 @@
-"""Per-run and sweep-level analysis entry points called by the Snakefile."""
+"""Per-run and sweep-level analysis entry points called by the Snakefile.
+
+Choices (documented once, here):
+
+- Collisions come from p(t) (:func:`analysis.events.collisions`); the first
+  ``skip_collisions`` are ignored (the first landing follows rest).
+- t_b, "just before" a collision: the last snapshot at or before the collision's start
+  (the last sample where p ≤ M g). t_a, "just after": the first snapshot at or after the
+  peak of U(t) that follows it, i.e. once the impact has set the disks moving sideways.
+- U_a(t) is averaged over one period after each U peak; τ is its half-life and its
+  uncertainty the standard error of the per-collision half-lives.
+- c(t) and the stroboscopic profiles skip the first ``transient_periods``. The strobe
+  samples the snapshots at whole periods, where the plate is at its lowest (y = 0).
+"""
 
 from __future__ import annotations
 
@@ -8,29 +21,159 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.readers import read_series
+from analysis import events as ev
+from analysis.fields import FIELD_NAMES, bin_edges, binned_fields
+from analysis.readers import iter_frames, read_series
+from analysis.stats import VelocityAutocorrelation, aligned_decay, half_life, pearson
+from analysis.waves import MIN_SAMPLES, wave_order
 from decks.stages import read_json, write_json
 
+#: Fewer bins than this make the field correlations and the wave spectrum meaningless
+#: (the narrow tube has 2–3); those observables are then NaN / "undetermined".
+MIN_BINS = 4
 
-def analyse_run(run_dir: Path, out_json: Path, out_csv: Path, opts: dict[str, Any]) -> None:
-    """Observables of one vibrated run: U(t)/(2πAf) and p(t)/W as CSV, scalars as JSON."""
+#: Files :func:`analyse_run` writes into a run directory.
+RUN_OUTPUTS = ("observables.json", "U_p.csv", "U_a.csv", "c_t.csv", "fields.npz")
+
+
+def _mean_err(values: np.ndarray) -> tuple[float, float]:
+    """Mean and standard error of the finite entries (NaN if none)."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return float("nan"), float("nan")
+    err = float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else float("nan")
+    return float(v.mean()), err
+
+
+def _snapshot_targets(steps: np.ndarray, dump_every: int, chosen: list[ev.Collision]):
+    """Dump steps of t_b (at or before the start) and t_a (at or after the U peak)."""
+    before = [int(steps[c.start]) // dump_every * dump_every for c in chosen]
+    after = [-(-int(steps[c.u_peak]) // dump_every) * dump_every for c in chosen]
+    return before, after
+
+
+def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
+    """Every per-run observable of SPEC.md, written into ``run_dir`` (:data:`RUN_OUTPUTS`).
+
+    Velocities are divided by the peak plate speed v0 = 2πAf, times by the period T where
+    the file says ``_over_T``. Returns the scalar observables (also ``observables.json``).
+    """
+    run_dir = Path(run_dir)
     params = read_json(run_dir / "params.json")
     s = read_series(run_dir / "series.txt")
-    v0 = params["peak_plate_speed"]
+    t, gamma, f, width = s["t"], params["Gamma"], params["f"], params["W"]
+    period, v0 = 1.0 / f, params["peak_plate_speed"]
+    dt_series = float(np.median(np.diff(t)))
     u = s["U"] / v0
+
+    frames = iter_frames(run_dir / "dump.lammpstrj.gz")
+    first = next(frames)
+    weight = float(first.mass.sum()) * params["gravity"]
+
+    # ---- collisions, their U peaks and the pile–plate collision velocity ----
+    found = ev.collisions(t, s["p"], u, weight, gamma, period)[opts["skip_collisions"]:]
+    peak_u = np.array([u[c.u_peak] for c in found])
+    v_coll = ev.collision_velocity(t, s["com_y"], s["v_plate"], found) / v0
+    lag = ev.rise_times(t, u, found) - t[[c.peak for c in found]] if found else np.array([])
+
+    # ---- U_a(t) and τ ----
+    length = int(round(period / dt_series))
+    u_a, segments = aligned_decay(u, np.array([c.u_peak for c in found], int), length)
+    t_a = np.arange(length) * dt_series
+    tau = half_life(t_a, u_a)
+    tau_each = np.array([half_life(t_a, seg) for seg in segments])
+    _, tau_err = _mean_err(tau_each)
     pd.DataFrame({
-        "t": s["t"], "t_over_T": s["t"] * params["f"], "U": u, "p_per_width": s["p"] / params["W"],
+        "t_over_T": t_a / period, "U_a": u_a,
+        "U_a_std": segments.std(axis=0) if len(segments) else np.nan,
+    }).to_csv(run_dir / "U_a.csv", index=False)
+
+    # ---- one streaming pass over the snapshots: fields, strobe, c(t) ----
+    n_bins, dx = bin_edges(width, opts["bin_width"])
+    dump_every, spp = params["dump_every"], params["steps_per_period"]
+    spatial = n_bins >= MIN_BINS
+    chosen = (found[: opts["n_collisions"]]
+              if spatial and gamma <= opts["correlation_max_gamma"] else [])
+    before, after = _snapshot_targets(s["step"], dump_every, chosen)
+    wanted = set(before) | set(after)
+    transient_step = opts["transient_periods"] * spp
+    acf = VelocityAutocorrelation(int(round(opts["autocorrelation_periods"] * spp / dump_every)))
+    snap_fields: dict[int, dict[str, np.ndarray]] = {}
+    steps, vx_xt, strobe = [], [], []
+    for fr in (first, *frames):
+        fields = binned_fields(fr.x, fr.y, fr.vx, fr.vy, fr.mass, width, opts["bin_width"])
+        steps.append(fr.step)
+        vx_xt.append(fields["Vx"] / v0)
+        if fr.step in wanted:
+            snap_fields[fr.step] = fields
+        if fr.step >= transient_step:
+            acf.add(fr.vx / v0)
+            if fr.step % spp == 0:
+                strobe.append(fields["h"])
+    np.savez_compressed(
+        run_dir / "fields.npz", t_over_T=np.array(steps) / spp,
+        x=(np.arange(n_bins) + 0.5) * dx, Vx=np.array(vx_xt),
+        strobe_h=np.array(strobe).reshape(len(strobe), n_bins),
+    )
+
+    # ---- correlation of V_x(t_a) with each field at t_b ----
+    r = {name: [] for name in FIELD_NAMES}
+    for b, a in zip(before, after, strict=True):
+        if b in snap_fields and a in snap_fields:
+            for name in FIELD_NAMES:
+                r[name].append(pearson(snap_fields[a]["Vx"], snap_fields[b][name]))
+
+    # ---- c(t) ----
+    c = acf.result()
+    lags = np.arange(c.size) * dump_every * params["timestep"]
+    pd.DataFrame({"t_over_T": lags / period, "c": c,
+                  "c_norm": c / c[0] if c.size and c[0] > 0 else np.nan}
+                 ).to_csv(run_dir / "c_t.csv", index=False)
+
+    # ---- waves ----
+    if spatial and len(strobe) >= MIN_SAMPLES:
+        waves = wave_order(np.array(strobe), opts["wave_min_amplitude"])
+        wave = {"wave_state": waves.state, "wave_share_half": waves.share_half,
+                "wave_share_quarter": waves.share_quarter,
+                "wave_share_static": waves.share_static,
+                "wave_amplitude": waves.amplitude, "wave_samples": waves.samples}
+    else:
+        wave = {"wave_state": "undetermined", "wave_samples": len(strobe)}
+
+    pd.DataFrame({
+        "t": t, "t_over_T": t / period, "U": u, "p_per_width": s["p"] / width,
         "y_plate": s["y_plate"], "com_y": s["com_y"],
-    }).to_csv(out_csv, index=False)
-    write_json(out_json, {
-        "system": params["system"], "seed": params["seed"], "Gamma": params["Gamma"],
-        "f": params["f"], "U_mean": float(np.mean(u)), "U_max": float(np.max(u)),
-    })
+    }).to_csv(run_dir / "U_p.csv", index=False)
+
+    obs: dict[str, Any] = {
+        "system": params["system"], "seed": params["seed"], "Gamma": gamma, "f": f,
+        "n_collisions": len(found),
+        "collision_period_over_T": float(np.median(np.diff(t[[c.peak for c in found]])) / period)
+        if len(found) > 1 else float("nan"),
+        "U_mean": float(u.mean()),
+        "rise_lag_max_over_T": float(np.max(np.abs(lag)) / period) if lag.size else float("nan"),
+        "tau_over_T": tau / period, "tau_err_over_T": tau_err / period, "tau": tau,
+        "n_correlation_collisions": len(r["Vx"]),
+        **wave,
+    }
+    obs["peak_U"], obs["peak_U_err"] = _mean_err(peak_u)
+    obs["collision_velocity"], obs["collision_velocity_err"] = _mean_err(v_coll)
+    for name in FIELD_NAMES:
+        vals = np.array(r[name])
+        obs[f"r_{name}"] = float(vals.mean()) if vals.size else float("nan")
+        obs[f"r_{name}_std"] = float(vals.std(ddof=1)) if vals.size > 1 else float("nan")
+    write_json(run_dir / "observables.json", obs)
+    return obs
 
 
-def aggregate(obs_files: list[Path], out_csv: Path) -> pd.DataFrame:
-    """One row per run: the scalar observables of the whole sweep."""
+def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path) -> pd.DataFrame:
+    """One row per run (``out_csv``), and the Γ × field correlation table (``corr_csv``)."""
     table = pd.DataFrame([read_json(p) for p in obs_files])
     table = table.sort_values(["system", "seed", "f", "Gamma"]).reset_index(drop=True)
     table.to_csv(out_csv, index=False)
+    cols = [f"r_{n}" for n in FIELD_NAMES] + [f"r_{n}_std" for n in FIELD_NAMES]
+    corr = table.loc[table["n_correlation_collisions"] > 0,
+                     ["system", "seed", "f", "Gamma", "n_correlation_collisions", *cols]]
+    corr.to_csv(corr_csv, index=False)
     return table

@@ -1,4 +1,4 @@
-# granwave — smoke profile: the whole DAG on small, short runs (about a minute on 2 cores).
+# granwave — smoke profile: the whole DAG on small, short runs (about two minutes on 2 cores).
 # Used by the end-to-end test: snakemake --cores 2 --configfile config/quick.yaml
 seeds: [1]
 
@@ -18,9 +18,12 @@ relax:
   steps: 300000
 
 vibrate:
-  periods: 4
+  periods: 10
 
 figures:
   system: main
   U_t_gammas: [2.0, 3.0]
-  periods_shown: 4
+  periods_shown: 10
+  spacetime_gamma: 3.0
+  U_a_gammas: [2.0, 3.0]
+  c_t_gammas: [2.0, 3.0]

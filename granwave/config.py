@@ -141,12 +141,14 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
         )
     else:
         swept = cfg["systems"][fig["system"]]["Gamma"]
-        missing = [g for g in fig["U_t_gammas"] if g not in swept]
-        if missing:
-            problems.append(
-                f"config key 'figures.U_t_gammas' = {fig['U_t_gammas']!r}: {missing!r} not in "
-                f"systems.{fig['system']}.Gamma"
-            )
+        for key in ("U_t_gammas", "U_a_gammas", "c_t_gammas", "spacetime_gamma"):
+            wanted = fig[key] if isinstance(fig[key], list) else [fig[key]]
+            missing = [g for g in wanted if g not in swept]
+            if missing:
+                problems.append(
+                    f"config key 'figures.{key}' = {fig[key]!r}: {missing!r} not in "
+                    f"systems.{fig['system']}.Gamma"
+                )
     return problems
 
 

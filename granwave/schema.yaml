@@ -190,10 +190,45 @@ properties:
     default: {}
     properties:
       bin_width:
-        description: Width (cm) of the periodic x bins of the fields.
+        description: >
+          Width (cm) of the periodic x bins of the fields. The default, two mean diameters,
+          puts about 20 disks of a 10-deep pile in a bin (40 bins across W = 16).
         type: number
         exclusiveMinimum: 0
         default: 0.4
+      transient_periods:
+        description: >
+          Periods ignored at the start of vibration (the first take-off from rest) by
+          c(t) and the stroboscopic wave analysis.
+        type: number
+        minimum: 0
+        default: 2
+      skip_collisions:
+        description: Collisions ignored at the start (the first landing follows rest).
+        type: integer
+        minimum: 0
+        default: 1
+      n_collisions:
+        description: Collisions averaged by the field correlations.
+        type: integer
+        minimum: 1
+        default: 10
+      correlation_max_gamma:
+        description: Field correlations are computed only for Γ at most this (SPEC.md).
+        type: number
+        exclusiveMinimum: 0
+        default: 4.0
+      autocorrelation_periods:
+        description: Longest lag of c(t), in periods.
+        type: number
+        exclusiveMinimum: 0
+        default: 2
+      wave_min_amplitude:
+        description: >
+          Smallest rms stroboscopic height pattern (cm) called a wave: half a mean radius.
+        type: number
+        minimum: 0
+        default: 0.05
   figures:
     type: object
     additionalProperties: false
@@ -213,3 +248,18 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 10
+      spacetime_gamma:
+        description: Γ of Fig. 2, the V_x(x, t) space-time image.
+        type: number
+        exclusiveMinimum: 0
+        default: 3
+      U_a_gammas:
+        description: Γ values of Fig. 3, U_a(t) with τ marked.
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: [2, 3, 4]
+      c_t_gammas:
+        description: Γ values of the c(t) figure.
+        type: array
+        items: {type: number, exclusiveMinimum: 0}
+        default: [2, 3, 4]

@@ -73,6 +73,8 @@ BAD = [
     ("engine.mpi_ranks", 0, ["engine.mpi_ranks", "0"]),
     ("figures.system", "nope", ["figures.system", "'nope'"]),
     ("figures.U_t_gammas", [2.5], ["figures.U_t_gammas", "2.5"]),
+    ("figures.spacetime_gamma", 7.0, ["figures.spacetime_gamma", "7.0"]),
+    ("analysis.bin_width", 0, ["analysis.bin_width", "0"]),
 ]
 
 
@@ -102,7 +104,8 @@ def test_all_problems_reported_at_once():
 
 def test_points_and_params():
     raw = _with("systems.tiny.Gamma", [2.0, 3.5])
-    raw["figures"]["U_t_gammas"] = [2.0]
+    raw["figures"].update(U_t_gammas=[2.0], U_a_gammas=[2.0], c_t_gammas=[2.0],
+                          spacetime_gamma=3.5)
     cfg = load_config(raw)
     pts = points(cfg)
     assert [p.key for p in pts] == ["G2_f10", "G3.5_f10"]

@@ -60,7 +60,7 @@ def test_disk_on_plate_rides_with_it(vibrated):
     frame = text[2].splitlines()  # step 5000: t = T/40, plate accelerating upward
     step = int(frame[0])
     n = int(frame[2])
-    atoms = np.array([ln.split() for ln in frame[8:8 + n]], dtype=float)
+    atoms = np.array([ln.split() for ln in frame[8:8 + n]], dtype=float)  # id r m x y z ...
     params = json.loads((vibrated / "params.json").read_text())
     t = step * params["timestep"]
     bottom = (atoms[:, 4] - atoms[:, 1]).min()

@@ -10,6 +10,7 @@ import pandas as pd
 import pytest
 import yaml
 
+from analysis.figures import FIGURES
 from tests.conftest import ROOT
 
 
@@ -46,7 +47,26 @@ def test_quick_profile_end_to_end(quick_run):
     for name in ("vibrate.lmp", "params.json", "log.lammps", "series.txt",
                  "dump.lammpstrj.gz", "summary.json", "observables.json", "U_p.csv"):
         assert (run / name).stat().st_size > 0, name
-    assert (quick_run / "figures" / "fig1_U_t.png").stat().st_size > 10_000
+    for stem in FIGURES:
+        for ext in ("png", "pdf"):
+            assert (quick_run / "figures" / f"{stem}.{ext}").stat().st_size > 10_000, stem
+    corr = pd.read_csv(quick_run / "results" / "correlations.csv")
+    assert set(corr["system"]) == {"main"}  # the tube's 2–3 bins give no fields
+
+
+def test_quick_profile_observables_are_physical(quick_run):
+    t = pd.read_csv(quick_run / "results" / "aggregate.csv").set_index(["system", "Gamma"])
+    g2 = t.loc[("main", 2.0)]
+    # Γ = 2 is below the first period doubling of an inelastic pile (Γ ≈ 3.7): one impact
+    # per period, so 10 periods give 9 collisions after the skipped first landing
+    assert g2["n_collisions"] >= 8
+    assert g2["collision_period_over_T"] == pytest.approx(1.0, abs=0.05)
+    for _, row in t.iterrows():
+        # SPEC.md: the p(t) peaks coincide with the sharp rises of U(t) (within T/10)
+        assert row["rise_lag_max_over_T"] < 0.1
+        assert 0 < row["tau_over_T"] < 1
+        assert 0 < row["peak_U"] < 2 and row["collision_velocity"] > 0
+    assert set(t["wave_state"]) <= {"none", "f/2", "f/4", "other", "undetermined"}
     # nothing left to do
     assert planned_jobs(quick_run) == {}
 

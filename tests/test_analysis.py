@@ -1,0 +1,133 @@
+"""Each estimator against synthetic data with a known answer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis import events as ev
+from analysis.fields import binned_fields, fill_periodic, periodic_derivative
+from analysis.stats import VelocityAutocorrelation, aligned_decay, half_life, pearson
+from analysis.waves import wave_order
+
+
+def test_periodic_derivative_of_sine_is_cosine():
+    n, width = 64, 16.0
+    dx = width / n
+    x = (np.arange(n) + 0.5) * dx
+    k = 2 * np.pi / width * 3
+    d = periodic_derivative(np.sin(k * x), dx)
+    # central difference: d = k cos(kx) · sin(k dx)/(k dx); error (k dx)²/6 ≈ 1.4 %
+    np.testing.assert_allclose(d, k * np.cos(k * x) * np.sin(k * dx) / (k * dx), atol=1e-12)
+    assert np.max(np.abs(d - k * np.cos(k * x))) < (k * dx) ** 2 / 6 * k * 1.01
+
+
+def test_fill_periodic_interpolates_across_the_seam():
+    v = np.array([np.nan, 1.0, 2.0, np.nan, np.nan, 5.0, np.nan])
+    out = fill_periodic(v)
+    # index 6 and 0 lie between 5.0 (index 5) and 1.0 (index 8 ≡ 1): steps of −4/3
+    np.testing.assert_allclose(out, [7 / 3, 1, 2, 3, 4, 5, 11 / 3])
+
+
+def test_binned_fields_recover_planted_profiles():
+    rng = np.random.default_rng(3)
+    width, n = 8.0, 200_000
+    x = rng.uniform(0, width, n)
+    y = 1.0 + 0.3 * np.sin(2 * np.pi * x / width) + rng.normal(0, 0.01, n)
+    vx = np.cos(2 * np.pi * x / width)
+    mass = np.full(n, 0.1)
+    f = binned_fields(x, y, vx, 0 * vx, mass, width, 0.5)
+    xc = (np.arange(16) + 0.5) * 0.5
+    # bin averages of sin/cos are smaller by sinc(dx/W) = 0.9936; noise ~1e-3
+    np.testing.assert_allclose(f["h"], 1 + 0.3 * 0.9936 * np.sin(2 * np.pi * xc / width),
+                               atol=3e-3)
+    np.testing.assert_allclose(f["Vx"], 0.9936 * np.cos(2 * np.pi * xc / width), atol=3e-3)
+    assert f["m"].mean() == pytest.approx(n / width)
+    assert f["dh"].argmax() in (15, 0)  # steepest rise of h at x ≈ 0
+
+
+def test_pearson_of_planted_linear_relation():
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=20000)
+    noise = rng.normal(size=20000)
+    b = 2 * a + noise  # r = 2 / sqrt(5)
+    assert pearson(a, b) == pytest.approx(2 / np.sqrt(5), abs=0.01)
+    assert pearson(a, -3 * a + 1) == pytest.approx(-1.0)
+    assert np.isnan(pearson(a, np.ones_like(a)))
+
+
+def test_half_life_of_planted_exponential():
+    t = np.linspace(0, 1, 2001)
+    tau = 0.137
+    assert half_life(t, np.exp(-np.log(2) * t / tau)) == pytest.approx(tau, abs=1e-6)
+    assert np.isnan(half_life(t, np.ones_like(t)))
+
+
+def test_aligned_decay_normalises_and_averages():
+    t = np.arange(1000) * 1e-3
+    u = np.zeros_like(t)
+    peaks = [100, 400, 700]
+    for k, amp in zip(peaks, [1.0, 3.0, 0.5], strict=True):
+        u[k:k + 300] = amp * np.exp(-(t[k:k + 300] - t[k]) / 0.05)
+    mean, segs = aligned_decay(u, np.array(peaks), 300)
+    assert segs.shape == (3, 300)
+    np.testing.assert_allclose(mean, np.exp(-t[:300] / 0.05), rtol=1e-12)
+    assert half_life(t[:300], mean) == pytest.approx(0.05 * np.log(2), abs=1e-4)
+
+
+def test_velocity_autocorrelation_of_planted_oscillation():
+    acf = VelocityAutocorrelation(max_lag=10)
+    rng = np.random.default_rng(0)
+    phases = rng.uniform(0, 2 * np.pi, 5000)
+    w = 2 * np.pi / 20  # period of 20 frames
+    for k in range(200):
+        acf.add(np.cos(w * k + phases))
+    c = acf.result()
+    # <cos(φ) cos(φ + wτ)> over random φ = cos(wτ) / 2
+    np.testing.assert_allclose(c, 0.5 * np.cos(w * np.arange(11)), atol=0.02)
+    assert len(acf.buffer) == 11  # memory bounded by the lag, not by the frames
+
+
+def _profiles(pattern, periods=28, n=40, noise=0.0, seed=0):
+    rng = np.random.default_rng(seed)
+    x = np.arange(n) / n
+    rows = [1.0 + 0.2 * k % 0.3 + pattern(k) * np.cos(2 * np.pi * 2 * x) for k in range(periods)]
+    return np.array(rows) + rng.normal(0, noise, (periods, n))
+
+
+def test_wave_that_flips_every_period_is_f2():
+    w = wave_order(_profiles(lambda k: 0.3 * (-1) ** k, noise=0.05), 0.05)
+    assert w.state == "f/2" and w.share_half > 0.8
+
+
+def test_wave_that_repeats_every_four_periods_is_f4():
+    w = wave_order(_profiles(lambda k: 0.3 * np.cos(np.pi * k / 2 + 0.4), noise=0.05), 0.05)
+    assert w.state == "f/4" and w.share_quarter > 0.8
+
+
+def test_noise_is_none():
+    w = wave_order(_profiles(lambda k: 0.0, noise=0.3, seed=5), 0.05)
+    assert w.state == "none" and w.share_half < 0.2 and w.share_quarter < 0.2
+
+
+def test_frozen_pattern_is_other_and_tiny_wave_is_none():
+    assert wave_order(_profiles(lambda k: 0.3), 0.05).state == "other"
+    assert wave_order(_profiles(lambda k: 0.01 * (-1) ** k), 0.05).state == "none"
+
+
+def test_collisions_from_planted_impacts():
+    period, dt = 0.1, 5e-5
+    t = np.arange(0, 1.0, dt)
+    weight, gamma = 100.0, 3.0
+    p = np.zeros_like(t)
+    u = np.zeros_like(t)
+    impacts = [0.137 + period * k for k in range(9)]
+    for ti in impacts:
+        p += 20 * weight * np.exp(-(((t - ti) / 5e-4) ** 2))  # a sharp force peak
+        u += np.where(t >= ti, np.exp(-(t - ti) / 0.01), 0) * (t < ti + 0.08)
+    p += 0.5 * weight * (np.sin(2 * np.pi * t / period) > 0)  # carrying force below (1+Γ)Mg
+    found = ev.collisions(t, p, u, weight, gamma, period)
+    np.testing.assert_allclose(t[[c.peak for c in found]], impacts, atol=dt)
+    assert all(t[c.start] < t[c.peak] for c in found)
+    # the U rise coincides with the force peak
+    np.testing.assert_allclose(ev.rise_times(t, u, found), impacts, atol=2 * dt)
