@@ -62,11 +62,11 @@ def _frame(step: int, box: list[float], table: np.ndarray) -> Frame:
                  col["x"], col["y"], col["vx"], col["vy"])
 
 
-def iter_frames(path: str | Path) -> Iterator[Frame]:
-    """Stream the frames of a (gzip) text dump written by the vibrate deck.
+def iter_tables(path: str | Path) -> Iterator[tuple[int, list[float], tuple[str, ...], np.ndarray]]:
+    """Stream (step, [xlo, xhi, ylo, yhi], column names, table) from a LAMMPS text dump.
 
-    A truncated last frame (a killed run) is dropped with a warning; a malformed frame
-    anywhere else raises :class:`DumpError`.
+    Plain or gzip. A truncated last frame (a killed run) is dropped with a warning; a
+    malformed frame anywhere else raises :class:`DumpError`.
     """
     opener = gzip.open if str(path).endswith(".gz") else open
     with opener(path, "rb") as fh:
@@ -81,18 +81,24 @@ def iter_frames(path: str | Path) -> Iterator[Frame]:
                 n = int(head[3])
                 box = [float(v) for ln in head[5:7] for v in ln.split()[:2]]
                 names = tuple(head[8].decode().split()[2:])
-                if names != DUMP_COLUMNS:
-                    raise DumpError(f"{path}: dump columns {names}, expected {DUMP_COLUMNS}")
                 block = b"".join(fh.readline() for _ in range(n))
                 table = np.array(block.split(), dtype=float)
-                if table.size != n * len(DUMP_COLUMNS):
+                if table.size != n * len(names):
                     raise DumpError(f"{path}: frame at step {step} is truncated")
             except (ValueError, IndexError, EOFError, gzip.BadGzipFile) as err:
-                if fh.peek(1) if hasattr(fh, "peek") else False:
+                if fh.peek(1):
                     raise DumpError(f"{path}: malformed frame: {err}") from err
                 warnings.warn(f"{path}: dropped a truncated last frame ({err})", stacklevel=2)
                 return
-            yield _frame(step, box, table.reshape(n, len(DUMP_COLUMNS)))
+            yield step, box, names, table.reshape(n, len(names))
+
+
+def iter_frames(path: str | Path) -> Iterator[Frame]:
+    """Stream the frames of a dump written by the vibrate deck (see :func:`iter_tables`)."""
+    for step, box, names, table in iter_tables(path):
+        if names != DUMP_COLUMNS:
+            raise DumpError(f"{path}: dump columns {names}, expected {DUMP_COLUMNS}")
+        yield _frame(step, box, table)
 
 
 def iter_frames_mdanalysis(path: str | Path) -> Iterator[Frame]:
