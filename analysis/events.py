@@ -76,3 +76,15 @@ def collision_velocity(
     """Pile–plate approach speed (cm/s) at each collision's start: v_plate − v_com."""
     v_com = np.gradient(com_y, t)
     return np.array([v_plate[c.start] - v_com[c.start] for c in events])
+
+
+def collision_intervals(
+    t: np.ndarray, p: np.ndarray, weight: float, gamma: float, period: float,
+    transient: float = 0.0,
+) -> np.ndarray:
+    """Times between successive collisions (periods) after ``transient`` (s): the MD
+    counterpart of :func:`granwave.bouncing_ball.landing_intervals`."""
+    dt = float(np.median(np.diff(t)))
+    peaks, _ = find_peaks(p, height=(1.0 + gamma) * weight, distance=max(1, int(0.2 * period / dt)))
+    times = t[peaks]
+    return np.diff(times[times >= transient]) / period

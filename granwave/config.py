@@ -95,12 +95,14 @@ def radius_bounds(particles: dict[str, Any]) -> tuple[float, float]:
 
 
 def insert_height(cfg: dict[str, Any], system: str) -> float:
-    """Height (cm) of the insertion region of ``system``: set, or derived from pack_fraction."""
+    """Height (cm) of the insertion region of ``system``: set, or derived from pack_fraction
+    (at least two of the largest diameters, so that a very sparse system still fits)."""
     sysc = cfg["systems"][system]
     if "insert_height" in sysc:
         return float(sysc["insert_height"])
     area = sysc["N"] * mean_disk_area(cfg["particles"])
-    return area / (sysc["W"] * cfg["relax"]["pack_fraction"])
+    return max(area / (sysc["W"] * cfg["relax"]["pack_fraction"]),
+               4.0 * radius_bounds(cfg["particles"])[1])
 
 
 def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
@@ -120,6 +122,11 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
                 f"largest disks (4 * r_max = {4 * r_max:.4g} cm)"
             )
         height = insert_height(cfg, name)
+        if height <= 2 * r_max:
+            problems.append(
+                f"config key 'systems.{name}.insert_height' = {height!r} is not taller than the "
+                f"largest disk (2 * r_max = {2 * r_max:.4g} cm)"
+            )
         fraction = sysc["N"] * mean_disk_area(p) / (sysc["W"] * height)
         if fraction > MAX_PACK_FRACTION:
             problems.append(
