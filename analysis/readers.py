@@ -47,7 +47,8 @@ def read_series(path: str | Path) -> dict[str, np.ndarray]:
     """The vibrate deck's time series as {column: array}; see ``SERIES_COLUMNS`` for units.
 
     ``t`` (s), ``U`` and ``Vy`` (cm/s), ``p`` (dyn), ``y_plate`` (cm), ``v_plate`` (cm/s),
-    ``com_x``/``com_y`` (cm), ``ke``/``erot`` (erg), ``plate_overlap`` (cm).
+    ``com_x``/``com_y`` (cm), ``ke``/``erot`` (erg), ``plate_overlap`` (deepest overlap with
+    the plate as a fraction of that disk's radius).
     """
     data = np.loadtxt(path, comments="#", ndmin=2)
     if data.shape[1] != len(SERIES_COLUMNS):

@@ -23,8 +23,6 @@ SERIES_COLUMNS = (
     "step", "t", "U", "Vy", "p", "y_plate", "v_plate", "com_x", "com_y", "ke", "erot",
     "plate_overlap",
 )
-#: A disk may sink into the plate by at most this fraction of the smallest radius.
-MAX_PLATE_OVERLAP = 0.5
 #: Steps between checks of the blow-up guard.
 GUARD_EVERY = 1000
 
@@ -86,7 +84,8 @@ def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, A
 
 
 def check_series(series: np.ndarray, params: dict[str, Any], log: Path) -> None:
-    """Fail loudly on non-finite numbers or disks sunk into the plate."""
+    """Fail loudly on non-finite numbers or a disk sunk into the plate by more than
+    ``guards.max_overlap_fraction`` of its radius (on its way through it)."""
     if series.ndim != 2 or series.shape[1] != len(SERIES_COLUMNS) or len(series) == 0:
         raise EngineError(f"time series has shape {series.shape}\n  engine log: {log}")
     bad = ~np.isfinite(series)
@@ -97,13 +96,13 @@ def check_series(series: np.ndarray, params: dict[str, Any], log: Path) -> None:
             f"  engine log: {log}"
         )
     overlap = series[:, SERIES_COLUMNS.index("plate_overlap")]
-    limit = MAX_PLATE_OVERLAP * params["radius_min"]
+    limit = params["guards"]["max_overlap_fraction"]
     if overlap.max() > limit:
         row = int(overlap.argmax())
         raise EngineError(
-            f"a disk overlaps the plate by {overlap[row]:.3g} cm > {limit:.3g} cm at step "
-            f"{series[row, 0]:g}: the timestep is too large or the plate was passed\n"
-            f"  engine log: {log}"
+            f"a disk overlaps the plate by {overlap[row]:.3g} of its radius (limit {limit:g}) "
+            f"at step {series[row, 0]:g}: the timestep is too large or the disk is passing "
+            f"through the plate\n  engine log: {log}"
         )
 
 

@@ -141,6 +141,16 @@ properties:
         type: number
         exclusiveMinimum: 1
         default: 20
+      max_overlap_fraction:
+        description: >
+          A run fails when a disk overlaps the plate by more than this fraction of its own
+          radius. The contacts are soft (k_n = 1e7): a 10-deep pile landing at Γ = 3 presses
+          its bottom disks 0.022 cm into the plate, so the default catches disks on their
+          way through the plate, not hard landings.
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.75
   seeds:
     description: Random seeds; each gives an independent initial pile.
     type: array

@@ -36,8 +36,8 @@ def test_vibrated_run_outputs(vibrated):
     # the plate follows the recorded phase convention A (1 - cos 2πft)
     expected = physics.plate_position(s["t"], params["amplitude"], 10.0)
     np.testing.assert_allclose(s["y_plate"], expected, atol=1e-12)
-    # no disk sinks into the plate by more than a few hundredths of a radius
-    assert s["plate_overlap"].max() < 0.05 * 0.1
+    # no disk sinks into the plate by more than a few per cent of its radius
+    assert 0 < s["plate_overlap"].max() < 0.05
     # while the plate accelerates upward (first quarter period), it carries the pile:
     # the pile's centre of mass rises with the plate to within the contact compression
     early = s["t"] < 0.02
@@ -96,9 +96,9 @@ def test_bad_restart_fails_loudly(tiny_cfg, tmp_path):
 
 
 def test_sunk_disk_is_detected():
-    params = {"radius_min": 0.04}
+    params = {"guards": {"max_overlap_fraction": 0.75}}
     series = np.zeros((3, len(stages.SERIES_COLUMNS)))
-    series[1, stages.SERIES_COLUMNS.index("plate_overlap")] = 0.03
+    series[1, stages.SERIES_COLUMNS.index("plate_overlap")] = 0.8
     with pytest.raises(EngineError, match="overlaps the plate"):
         stages.check_series(series, params, "log")
     series[1, 3] = np.nan
