@@ -20,6 +20,8 @@ import yaml
 from granwave import physics
 
 SCHEMA_PATH = Path(__file__).with_name("schema.yaml")
+#: The measured speed-against-error front of the timestep, written by bench/timestep.py.
+FRONT_PATH = Path(__file__).resolve().parent.parent / "bench" / "results" / "timestep_front.csv"
 
 #: Random sequential insertion of disks jams near area fraction 0.547; stay clearly below.
 MAX_PACK_FRACTION = 0.45
@@ -105,6 +107,36 @@ def insert_height(cfg: dict[str, Any], system: str) -> float:
                4.0 * radius_bounds(cfg["particles"])[1])
 
 
+def timestep_for_accuracy(accuracy: float, front: Path = FRONT_PATH) -> tuple[float, float]:
+    """(largest measured timestep whose error meets ``accuracy``, that error).
+
+    Raises
+    ------
+    ValueError
+        If no measured timestep is that accurate, or the front has not been measured.
+    """
+    import csv
+
+    if not front.exists():
+        raise ValueError(f"no measured timestep front at {front}: run bench/timestep.py")
+    with front.open() as fh:
+        rows = [(float(r["dt"]), float(r["max_rel_err"])) for r in csv.DictReader(fh)]
+    ok = [(dt, err) for dt, err in rows if err <= accuracy]
+    if not ok:
+        best = min(rows, key=lambda r: r[1])
+        raise ValueError(f"no measured timestep is that accurate (best: {best[1]:.3g} at "
+                         f"dt = {best[0]:g} s)")
+    return max(ok)
+
+
+def shortest_contact(cfg: dict[str, Any]) -> float:
+    """Duration (s) of the shortest contact of the scene: two of the smallest disks."""
+    r_min, _ = radius_bounds(cfg["particles"])
+    m = float(physics.disk_mass(r_min, cfg["particles"]["areal_density"]))
+    c = cfg["contact"]
+    return physics.contact_time(c["k_n"], c["gamma_n"], physics.reduced_mass(m, m))
+
+
 def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
     """Checks a schema cannot express: they need several values at once."""
     problems: list[str] = []
@@ -115,6 +147,19 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
             f"config key 'particles.radius_cut_sigma' = {p['radius_cut_sigma']!r} allows radius "
             f"{p['radius_mean']} - {p['radius_cut_sigma']}*{p['radius_std']} = {r_min:.4g} <= 0"
         )
+        return problems
+    try:
+        steps = shortest_contact(cfg) / cfg["timestep"]
+    except ValueError as err:
+        problems.append(f"config key 'contact.gamma_n' = {cfg['contact']['gamma_n']!r}: {err}")
+    else:
+        need = cfg["guards"]["min_steps_per_contact"]
+        if steps < need:
+            problems.append(
+                f"config key 'timestep' = {cfg['timestep']!r} resolves the shortest contact "
+                f"({shortest_contact(cfg):.3g} s, two disks of radius {r_min:.3g}) in "
+                f"{steps:.3g} steps < guards.min_steps_per_contact = {need!r}"
+            )
     for name, sysc in cfg["systems"].items():
         if sysc["W"] < 4 * r_max:
             problems.append(
@@ -175,7 +220,16 @@ def load_config(source: dict[str, Any] | str | Path) -> dict[str, Any]:
     errors = sorted(validator.iter_errors(raw), key=lambda e: list(map(str, e.absolute_path)))
     if errors:
         raise ConfigError([_describe(e) for e in errors])
+    explicit_dt = "timestep" in raw
     _fill_defaults(raw, schema())
+    if raw["accuracy"] is not None:
+        if explicit_dt:
+            raise ConfigError([f"config keys 'timestep' = {raw['timestep']!r} and 'accuracy' = "
+                               f"{raw['accuracy']!r}: set one of them, not both"])
+        try:
+            raw["timestep"], _ = timestep_for_accuracy(raw["accuracy"])
+        except ValueError as err:
+            raise ConfigError([f"config key 'accuracy' = {raw['accuracy']!r}: {err}"]) from err
     problems = _semantic_problems(raw)
     if problems:
         raise ConfigError(problems)
@@ -231,6 +285,7 @@ def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
         "contact": dict(cfg["contact"]),
         "gravity": float(cfg["gravity"]),
         "timestep": float(cfg["timestep"]),
+        "accuracy": cfg["accuracy"],
         "relax": dict(cfg["relax"]),
         "engine": dict(cfg["engine"]),
         "guards": dict(cfg["guards"]),

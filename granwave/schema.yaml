@@ -64,10 +64,22 @@ properties:
     exclusiveMinimum: 0
     default: 981.0
   timestep:
-    description: MD timestep (s).
+    description: >
+      MD timestep (s). The paper's 5e-7 s resolves the shortest contact (two of the
+      smallest disks, 1.1e-4 s) in about 220 steps and a mean disk–disk contact in 620.
     type: number
     exclusiveMinimum: 0
     default: 5.0e-7
+  accuracy:
+    description: >
+      Instead of a timestep: the tolerated relative error of the observables that
+      bench/timestep.py measures against the paper's timestep (restitution, the single
+      disk's flights, peak U, τ). Resolves to the largest timestep of the measured front
+      (bench/results/timestep_front.csv) that meets it; recorded in every run's params.
+      null: use timestep.
+    type: [number, "null"]
+    exclusiveMinimum: 0
+    default: null
   relax:
     type: object
     additionalProperties: false
@@ -141,6 +153,14 @@ properties:
         type: number
         exclusiveMinimum: 1
         default: 20
+      min_steps_per_contact:
+        description: >
+          The timestep must resolve the shortest contact (two of the smallest disks) in at
+          least this many steps. Velocity Verlet is unstable near ω dt = 2 (about 1.6 steps
+          per contact) and loses restitution accuracy well before: see bench/timestep.py.
+        type: number
+        exclusiveMinimum: 0
+        default: 10
       max_overlap_fraction:
         description: >
           A run fails when a disk overlaps the plate by more than this fraction of its own

@@ -14,6 +14,7 @@ from granwave.config import (
     points,
     relax_params,
     schema,
+    timestep_for_accuracy,
     vibrate_params,
 )
 from tests.conftest import ROOT, tiny_config
@@ -69,6 +70,10 @@ BAD = [
     ("systems.tiny.insert_height", 0.5, ["systems.tiny.N", "40", "cannot fit"]),
     ("systems.tiny.W", 0.3, ["systems.tiny.W", "0.3", "narrower"]),
     ("relax.pack_fraction", 0.6, ["relax.pack_fraction", "0.6"]),
+    ("timestep", 2e-5, ["timestep", "2e-05", "steps", "min_steps_per_contact"]),
+    ("contact.gamma_n", 1e6, ["contact.gamma_n", "overdamped"]),
+    ("accuracy", -0.1, ["accuracy", "-0.1"]),
+    ("accuracy", 1e-12, ["accuracy", "no measured timestep is that accurate"]),
     ("engine.name", "gromacs", ["engine.name", "'gromacs'"]),
     ("engine.mpi_ranks", 0, ["engine.mpi_ranks", "0"]),
     ("figures.system", "nope", ["figures.system", "'nope'"]),
@@ -122,3 +127,17 @@ def test_gamma_to_amplitude_definition():
     # Γ = 4π² A f² / g, the standard definition (SPEC.md)
     a = physics.plate_amplitude(3.0, 10.0, 981.0)
     assert 4 * 3.141592653589793**2 * a * 100.0 / 981.0 == pytest.approx(3.0, rel=1e-14)
+
+
+def test_timestep_and_accuracy_are_exclusive():
+    with pytest.raises(ConfigError, match="set one of them"):
+        load_config(_with("accuracy", 0.05) | {"timestep": 5e-7})
+
+
+def test_accuracy_resolves_to_the_largest_timestep_that_meets_it(tmp_path):
+    front = tmp_path / "front.csv"
+    front.write_text("dt,max_rel_err\n5e-07,0.0\n1e-06,0.004\n2e-06,0.02\n4e-06,0.09\n")
+    assert timestep_for_accuracy(0.05, front) == (2e-6, 0.02)
+    assert timestep_for_accuracy(0.005, front) == (1e-6, 0.004)
+    with pytest.raises(ValueError, match="that accurate"):
+        timestep_for_accuracy(-1.0, front)

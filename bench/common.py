@@ -1,0 +1,62 @@
+"""Helpers shared by the benchmarks: configs for reduced scenes and result writing."""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from decks import stages
+from granwave.config import Point, load_config, relax_params, vibrate_params
+
+RESULTS = Path(__file__).resolve().parent / "results"
+
+
+def scene_config(system: dict[str, Any], **top: Any) -> dict[str, Any]:
+    """A validated config with one system ``bench`` and the paper's physics."""
+    gammas = system["Gamma"]
+    raw = {"systems": {"bench": system},
+           "figures": {"system": "bench", "U_t_gammas": gammas[:1], "U_a_gammas": gammas[:1],
+                       "c_t_gammas": gammas[:1], "spacetime_gamma": gammas[0]}}
+    raw.update(top)
+    return load_config(raw)
+
+
+def relaxed_pile(cfg: dict[str, Any], workdir: Path) -> Path:
+    """Pack and relax the ``bench`` system (reused if already there); the restart path."""
+    restart = workdir / "relax" / "relax.restart"
+    if not restart.exists():
+        params = relax_params(cfg, "bench", 1)
+        stages.pack(params, workdir / "pack.data", workdir / "pack.json")
+        stages.relax(params, workdir / "pack.data", workdir / "relax")
+    return restart
+
+
+def vibrate_point(cfg: dict[str, Any], restart: Path, gamma: float, f: float,
+                  workdir: Path) -> dict[str, Any]:
+    """Vibrate the relaxed ``bench`` pile at (Γ, f); the run summary."""
+    return stages.vibrate(vibrate_params(cfg, Point("bench", 1, gamma, f)), restart, workdir)
+
+
+def machine() -> dict[str, Any]:
+    """Where a benchmark ran: recorded beside its numbers."""
+    lscpu = subprocess.run(["nproc"], capture_output=True, text=True, check=False).stdout
+    return {"python": sys.version.split()[0], "platform": platform.platform(),
+            "cores": lscpu.strip(), "date": time.strftime("%Y-%m-%d %H:%M:%S")}
+
+
+def write_results(name: str, table: pd.DataFrame, summary: str,
+                  extra: dict[str, Any] | None = None) -> None:
+    """``results/<name>.csv``, ``<name>.json`` (machine + extra) and ``<name>.md``."""
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    table.to_csv(RESULTS / f"{name}.csv", index=False)
+    (RESULTS / f"{name}.json").write_text(json.dumps(
+        {"machine": machine(), **(extra or {}), "rows": table.to_dict("records")},
+        indent=2, default=float) + "\n")
+    (RESULTS / f"{name}.md").write_text(summary.rstrip() + "\n")
