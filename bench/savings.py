@@ -1,0 +1,91 @@
+"""What modelling only what each scene needs saves, measured.
+
+- the single ball: the exact event-driven model against a single-disk MD run (Γ = 4.5,
+  25 periods) that gives the same landing intervals;
+- the narrow tube: W = 1 (50 disks) against the main system (800 disks), per period;
+- relaxing once per (system, seed): the relaxation's cost against one vibrated point,
+  and the saving over the default profile's sweep (12 Γ);
+- dumps only at the analysis's cadence: from results/engine.csv (bench/engine.py).
+Writes results/savings.{csv,json,md}.
+
+    .venv/bin/python bench/savings.py      # about 2 minutes
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from bench.common import (  # noqa: E402
+    RESULTS,
+    relaxed_pile,
+    scene_config,
+    vibrate_point,
+    write_results,
+)
+from granwave import bouncing_ball as bb  # noqa: E402
+from granwave import physics  # noqa: E402
+from granwave.config import load_config  # noqa: E402
+
+ROOT = Path(__file__).resolve().parent.parent
+E_PW = physics.restitution(1e7, 1e4, float(physics.disk_mass(0.1, 5.0)))
+
+
+def main() -> None:
+    rows = []
+    start = time.perf_counter()
+    bb.landing_intervals(4.5, E_PW, flights=25, transient=0)
+    exact = time.perf_counter() - start
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        one = scene_config({"W": 1.0, "N": 1, "Gamma": [4.5], "f": [10.0]},
+                           particles={"radius_std": 0.0}, relax={"steps": 100_000},
+                           vibrate={"periods": 25})
+        md = vibrate_point(one, relaxed_pile(one, root / "one"), 4.5, 10.0, root / "one_run")
+        rows.append({"saving": "single ball: exact model instead of MD (25 periods)",
+                     "cheap_s": exact, "costly_s": md["engine_wall_s"]})
+        per_period = {}
+        for name, system in (("tube", {"W": 1.0, "N": 50}), ("main", {"W": 16.0, "N": 800})):
+            cfg = scene_config({**system, "Gamma": [3.0], "f": [10.0]},
+                               relax={"steps": 200_000}, vibrate={"periods": 0.5})
+            start = time.perf_counter()
+            restart = relaxed_pile(cfg, root / name)
+            relax_s = time.perf_counter() - start
+            run = vibrate_point(cfg, restart, 3.0, 10.0, root / f"{name}_run")
+            per_period[name] = (run["engine_wall_s"] / 0.5, relax_s / 200_000)
+        rows.append({"saving": "narrow tube W = 1 instead of W = 16, per period",
+                     "cheap_s": per_period["tube"][0], "costly_s": per_period["main"][0]})
+    default = load_config(ROOT / "config.yaml")
+    relax_steps = default["relax"]["steps"]
+    n_main = len(default["systems"]["main"]["Gamma"])
+    relax_s = per_period["main"][1] * relax_steps
+    point_s = per_period["main"][0] * default["vibrate"]["periods"]
+    rows.append({"saving": f"relax once, reused by {n_main} main points (default profile)",
+                 "cheap_s": n_main * point_s + relax_s,
+                 "costly_s": n_main * (point_s + relax_s)})
+    engine = RESULTS / "engine.csv"
+    if engine.exists():
+        e = pd.read_csv(engine).query("ranks == 1").set_index("variant")
+        rows.append({"saving": "dumps 40 per period instead of every 100 steps (10^5 steps)",
+                     "cheap_s": e.loc["production", "engine_wall_s"],
+                     "costly_s": e.loc["dense dumps", "engine_wall_s"]})
+    table = pd.DataFrame(rows)
+    table["factor"] = table["costly_s"] / table["cheap_s"]
+    lines = ["# Modelling only what each scene needs", "",
+             "| saving | cheap (s) | costly (s) | factor |", "| --- | --- | --- | --- |"]
+    lines += [f"| {r['saving']} | {r['cheap_s']:.3g} | {r['costly_s']:.3g} | "
+              f"{r['factor']:.1f}× |" for _, r in table.iterrows()]
+    lines += ["", f"Relaxation extrapolated from 2·10⁵ measured steps to {relax_steps:.0e}; "
+              "a vibrated point from half a measured period to the profile's periods."]
+    write_results("savings", table, "\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
