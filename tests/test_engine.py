@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,14 +16,27 @@ from granwave.config import Point, load_config, vibrate_params
 from tests.conftest import tiny_config
 
 
-def test_relaxed_pile_comes_to_rest(relaxed):
-    log = (relaxed.parent / "relax.log").read_text()
-    rows = [ln.split() for ln in log.splitlines() if ln.strip().startswith("300000 ")]
-    ke = float(rows[-1][3])
-    mass = 40 * float(physics.disk_mass(0.1, 5.0))
-    # SPEC.md: typical speed at the end of relaxation ~1e-2 cm/s; here a short relax
-    typical_speed = np.sqrt(2 * ke / mass)
-    assert typical_speed < 0.5, typical_speed
+def _thermo(log: Path) -> np.ndarray:
+    """Rows (step, time, atoms, KE, rotational KE, max speed) of a deck's thermo output."""
+    text = log.read_text()
+    block = text[text.index("   Step"):text.index("Loop time")].splitlines()[1:]
+    return np.array([ln.split() for ln in block], dtype=float)
+
+
+def test_relaxation_loses_energy_and_comes_to_rest(relaxed):
+    rows = _thermo(relaxed.parent / "relax.log")
+    ke = rows[:, 3] + rows[:, 4]
+    peak = int(np.argmax(ke))  # the end of the free fall
+    # after the fall, dissipation wins: medians over four successive windows decrease
+    # (single rows may rise: small avalanches as the pile settles)
+    blocks = np.array_split(ke[peak:], 4)
+    medians = [float(np.median(b)) for b in blocks]
+    assert all(a > b for a, b in zip(medians, medians[1:], strict=False)), medians
+    assert ke[-1] < 1e-6 * ke[peak]
+    # SPEC.md: the relaxed pile's typical speed is ~1e-2 cm/s (or less)
+    mass = 40 * float(physics.disk_mass(0.1, 5.0)) * (1 + 0.2**2)
+    assert np.sqrt(2 * ke[-1] / mass) < 1e-2
+    assert rows[-1, 5] < 0.1  # and no disk is still moving fast
 
 
 def test_vibrated_run_outputs(vibrated):
