@@ -23,6 +23,7 @@ import pandas as pd
 
 from analysis import events as ev
 from analysis.fields import FIELD_NAMES, bin_edges, binned_fields
+from analysis.frames import frame_to_lab, series_to_lab
 from analysis.readers import iter_frames, read_series
 from analysis.stats import VelocityAutocorrelation, aligned_decay, half_life, pearson
 from analysis.waves import MIN_SAMPLES, wave_order
@@ -61,13 +62,13 @@ def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
     """
     run_dir = Path(run_dir)
     params = read_json(run_dir / "params.json")
-    s = read_series(run_dir / "series.txt")
+    s = series_to_lab(read_series(run_dir / "series.txt"), params)
     t, gamma, f, width = s["t"], params["Gamma"], params["f"], params["W"]
     period, v0 = 1.0 / f, params["peak_plate_speed"]
     dt_series = float(np.median(np.diff(t)))
     u = s["U"] / v0
 
-    frames = iter_frames(run_dir / "dump.lammpstrj.gz")
+    frames = (frame_to_lab(fr, params) for fr in iter_frames(run_dir / "dump.lammpstrj.gz"))
     first = next(frames)
     weight = float(first.mass.sum()) * params["gravity"]
 

@@ -53,6 +53,8 @@ def _deck_context(params: dict[str, Any]) -> dict[str, Any]:
         "guard_every": GUARD_EVERY,
         "amplitude": params.get("amplitude", 0.0),
         "period": 1.0 / params["f"] if "f" in params else 0.0,
+        "moving": "f" in params,
+        "frame": params["engine"]["frame"],
     }
 
 

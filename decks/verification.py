@@ -29,7 +29,7 @@ def sliding_disk(
     out = workdir / "sliding.txt"
     deck.write_text(render("sliding.lmp.j2", {
         **params, "W": 8 * radius, "radius": radius, "y0": y0, "v0": v0,
-        "skin": 0.2 * radius, "amplitude": 0.0, "legacy_wall": legacy_wall,
+        "skin": 0.2 * radius, "moving": False, "legacy_wall": legacy_wall,
         "every": 10, "steps": round(duration / params["timestep"]), "out_file": out.name,
     }))
     run_lammps(deck, workdir / "sliding.log", 1, [out])
@@ -80,7 +80,7 @@ def binary_collision(
     steps = round((3.0 * t_c + 2.0 * gap / v_rel) / params["timestep"])
     deck, out = workdir / "collision.lmp", workdir / "collision.dump"
     deck.write_text(render("collision.lmp.j2", {
-        **params, "gravity": 0.0, "amplitude": 0.0, "wall": wall, "disks": disks,
+        **params, "gravity": 0.0, "moving": False, "wall": wall, "disks": disks,
         "W": width, "H": height, "skin": 0.2 * r1, "every": 1, "steps": steps,
         "out_file": out.name,
     }))

@@ -129,6 +129,13 @@ def timestep_for_accuracy(accuracy: float, front: Path = FRONT_PATH) -> tuple[fl
     return max(ok)
 
 
+def engine_frame(engine: dict[str, Any]) -> str:
+    """The resolved frame ("lab" or "plate") of an ``engine`` config section."""
+    if engine["frame"] != "auto":
+        return engine["frame"]
+    return "plate" if engine["name"] == "liggghts" else "lab"
+
+
 def shortest_contact(cfg: dict[str, Any]) -> float:
     """Duration (s) of the shortest contact of the scene: two of the smallest disks."""
     r_min, _ = radius_bounds(cfg["particles"])
@@ -287,7 +294,7 @@ def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
         "timestep": float(cfg["timestep"]),
         "accuracy": cfg["accuracy"],
         "relax": dict(cfg["relax"]),
-        "engine": dict(cfg["engine"]),
+        "engine": {**cfg["engine"], "frame": engine_frame(cfg["engine"])},
         "guards": dict(cfg["guards"]),
     }
 

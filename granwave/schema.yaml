@@ -135,6 +135,15 @@ properties:
         description: Simulation engine.
         enum: [lammps]
         default: lammps
+      frame:
+        description: >
+          Frame of the vibrated run. lab: the plate wiggles (LAMMPS wall/gran wiggle).
+          plate: the plate rests at y = 0 and gravity carries its acceleration,
+          g (1 + Γ cos 2πft); exactly equivalent, the analysis adds the plate's position
+          and velocity back. auto: lab for LAMMPS, plate for LIGGGHTS (whose primitive walls
+          cannot move).
+        enum: [auto, lab, plate]
+        default: auto
       mpi_ranks:
         description: MPI ranks per engine run (1 runs without mpirun).
         type: integer

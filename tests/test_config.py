@@ -73,7 +73,7 @@ BAD = [
     ("timestep", 2e-5, ["timestep", "2e-05", "steps", "min_steps_per_contact"]),
     ("contact.gamma_n", 1e6, ["contact.gamma_n", "overdamped"]),
     ("accuracy", -0.1, ["accuracy", "-0.1"]),
-    ("accuracy", 1e-12, ["accuracy", "no measured timestep is that accurate"]),
+    ("accuracy", 1e-12, ["accuracy", "1e-12"]),
     ("engine.name", "gromacs", ["engine.name", "'gromacs'"]),
     ("engine.mpi_ranks", 0, ["engine.mpi_ranks", "0"]),
     ("figures.system", "nope", ["figures.system", "'nope'"]),
