@@ -39,8 +39,14 @@ def _tool(name: str) -> str:
     return found
 
 
-def lammps_command(ranks: int) -> list[str]:
-    """The command line that starts LAMMPS on ``ranks`` MPI ranks."""
+def engine_command(engine: str, ranks: int) -> list[str]:
+    """The command line that starts ``engine`` (lammps: the pinned PyPI wheel's ``lmp``,
+    under its MPICH ``mpirun`` for several ranks; liggghts: Debian's ``liggghts``)."""
+    if engine == "liggghts":
+        exe = shutil.which("liggghts")
+        if not exe:
+            raise EngineError("LIGGGHTS not found: apt-get install -y liggghts")
+        return [exe]
     lmp = [_tool("lmp")]
     return lmp if ranks == 1 else [_tool("mpirun"), "-np", str(ranks), *lmp]
 
@@ -51,7 +57,7 @@ _LOOP = re.compile(r"^Loop time of (\S+) on \d+ procs for (\d+) steps with (\d+)
 def parse_log(text: str) -> tuple[str, list[str], list[tuple[float, int, int]]]:
     """(version, ERROR lines, [(loop seconds, steps, atoms) per run]) from a LAMMPS log."""
     first = text.splitlines()[0] if text else ""
-    version = first.strip() if first.startswith("LAMMPS") else "unknown"
+    version = first.strip() if first.startswith(("LAMMPS", "LIGGGHTS")) else "unknown"
     errors = [ln for ln in text.splitlines() if ln.startswith("ERROR")]
     loops = [(float(t), int(s), int(n)) for t, s, n in _LOOP.findall(text)]
     return version, errors, loops
@@ -64,10 +70,11 @@ def mark_incomplete(products: list[Path]) -> None:
             path.replace(path.with_name(path.name + ".incomplete"))
 
 
-def run_lammps(
-    deck: Path, log: Path, expected_atoms: int, products: list[Path], ranks: int = 1
+def run_engine(
+    deck: Path, log: Path, expected_atoms: int, products: list[Path], ranks: int = 1,
+    engine: str = "lammps",
 ) -> EngineRun:
-    """Run LAMMPS on ``deck`` in the deck's directory, writing the engine log to ``log``.
+    """Run ``engine`` on ``deck`` in the deck's directory, writing the engine log to ``log``.
 
     The engine's terminal output goes to ``<log>.stdout``, never to the terminal.
 
@@ -83,8 +90,10 @@ def run_lammps(
     stdout = log.with_name(log.name + ".stdout")
     for path in products:
         path.unlink(missing_ok=True)
-    cmd = [*lammps_command(ranks), "-in", deck.name, "-log", str(log), "-screen", "none",
-           "-nocite"]
+        path.with_name(path.name + ".incomplete").unlink(missing_ok=True)
+    cmd = [*engine_command(engine, ranks), "-in", deck.name, "-log", str(log), "-screen", "none"]
+    if engine == "lammps":
+        cmd.append("-nocite")
     start = time.perf_counter()
     with stdout.open("w") as out:
         proc = subprocess.run(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
@@ -103,9 +112,9 @@ def run_lammps(
         problem = f"run ended with {loops[-1][2]} atoms, expected {expected_atoms}"
     if problem:
         mark_incomplete(products)
-        raise EngineError(f"LAMMPS run of {deck} failed: {problem}\n  engine log: {log}")
+        raise EngineError(f"{engine} run of {deck} failed: {problem}\n  engine log: {log}")
     missing = [str(p) for p in products if not p.exists()]
     if missing:
-        raise EngineError(f"LAMMPS run of {deck} wrote no {missing}\n  engine log: {log}")
+        raise EngineError(f"{engine} run of {deck} wrote no {missing}\n  engine log: {log}")
     loop_s = sum(t for t, _, _ in loops)
     return EngineRun(version, wall, sum(s for _, s, _ in loops), loops[-1][2], loop_s)

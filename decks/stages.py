@@ -6,8 +6,10 @@ directory with a summary is complete, one without is not.
 
 from __future__ import annotations
 
+import gzip
 import json
 import math
+import shutil
 import time
 from pathlib import Path
 from typing import Any
@@ -15,8 +17,9 @@ from typing import Any
 import numpy as np
 
 from decks import pack as packing
-from decks.engine import EngineError, mark_incomplete, run_lammps
+from decks.engine import EngineError, mark_incomplete, run_engine
 from decks.render import render
+from granwave.config import mean_disk_area
 
 #: Columns of the vibrate deck's time series file, in order (see templates/vibrate.lmp.j2).
 SERIES_COLUMNS = (
@@ -25,6 +28,12 @@ SERIES_COLUMNS = (
 )
 #: Steps between checks of the blow-up guard.
 GUARD_EVERY = 1000
+#: Deck templates and the deck file suffix of each engine.
+DECKS = {
+    "lammps": {"relax": "relax.lmp.j2", "vibrate": "vibrate.lmp.j2", "suffix": ".lmp"},
+    "liggghts": {"relax": "liggghts/relax.lig.j2", "vibrate": "liggghts/vibrate.lig.j2",
+                 "suffix": ".lig"},
+}
 
 
 def write_json(path: Path, payload: dict[str, Any]) -> None:
@@ -36,6 +45,15 @@ def write_json(path: Path, payload: dict[str, Any]) -> None:
 
 def read_json(path: Path) -> dict[str, Any]:
     return json.loads(Path(path).read_text())
+
+
+def _gzip(src: Path, dst: Path) -> None:
+    """Compress ``src`` into ``dst`` (written under a temporary name), then remove ``src``."""
+    tmp = dst.with_name(dst.name + ".tmp")
+    with src.open("rb") as fin, gzip.open(tmp, "wb", compresslevel=6) as fout:
+        shutil.copyfileobj(fin, fout, 1 << 20)
+    tmp.replace(dst)
+    src.unlink()
 
 
 def max_speed(params: dict[str, Any]) -> float:
@@ -70,15 +88,16 @@ def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, A
     Returns the summary also written to ``workdir/relax.json``.
     """
     workdir.mkdir(parents=True, exist_ok=True)
-    deck = workdir / "relax.lmp"
+    engine = params["engine"]["name"]
+    deck = (workdir / "relax").with_suffix(DECKS[engine]["suffix"])
     restart = workdir / "relax.restart"
-    deck.write_text(render("relax.lmp.j2", {
+    deck.write_text(render(DECKS[engine]["relax"], {
         **_deck_context(params),
         "data_file": str(Path(data_file).resolve()),
         "restart_file": restart.name,
     }))
-    run = run_lammps(deck, workdir / "relax.log", params["N"], [restart],
-                     params["engine"]["mpi_ranks"])
+    run = run_engine(deck, workdir / "relax.log", params["N"], [restart],
+                     params["engine"]["mpi_ranks"], engine)
     summary = {"params": params, "engine": run.version, "wall_s": run.wall_s,
                "steps_per_s": run.steps_per_s, "atoms": run.atoms}
     write_json(workdir / "relax.json", summary)
@@ -96,6 +115,14 @@ def check_series(series: np.ndarray, params: dict[str, Any], log: Path) -> None:
         raise EngineError(
             f"non-finite value in the time series at step {series[row, 0]:g}\n"
             f"  engine log: {log}"
+        )
+    ke = series[:, SERIES_COLUMNS.index("ke")]
+    mass = params["N"] * mean_disk_area(params["particles"]) * params["particles"]["areal_density"]
+    rms = np.sqrt(2.0 * ke.max() / mass)
+    if rms > max_speed(params):
+        raise EngineError(
+            f"kinetic-energy blow-up: rms speed {rms:.3g} cm/s > {max_speed(params):.3g} cm/s "
+            f"at step {series[int(ke.argmax()), 0]:g}\n  engine log: {log}"
         )
     overlap = series[:, SERIES_COLUMNS.index("plate_overlap")]
     limit = params["guards"]["max_overlap_fraction"]
@@ -117,25 +144,32 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     workdir.mkdir(parents=True, exist_ok=True)
     (workdir / "summary.json").unlink(missing_ok=True)
     write_json(workdir / "params.json", params)
+    engine = params["engine"]["name"]
     series_file, dump_file = workdir / "series.txt", workdir / "dump.lammpstrj.gz"
-    deck = workdir / "vibrate.lmp"
-    deck.write_text(render("vibrate.lmp.j2", {
+    # LIGGGHTS writes plain text dumps; they are compressed once the run has succeeded
+    engine_dump = dump_file if engine == "lammps" else workdir / "dump.lammpstrj"
+    deck = (workdir / "vibrate").with_suffix(DECKS[engine]["suffix"])
+    deck.write_text(render(DECKS[engine]["vibrate"], {
         **_deck_context(params),
         "restart_file": str(Path(restart).resolve()),
         "series_file": series_file.name,
-        "dump_file": dump_file.name,
+        "dump_file": engine_dump.name,
         "thermo_every": params["steps_per_period"],
     }))
     log = workdir / "log.lammps"
-    products = [series_file, dump_file]
+    products = [series_file, engine_dump]
+    dump_file.unlink(missing_ok=True)
     start = time.perf_counter()
-    run = run_lammps(deck, log, params["N"], products, params["engine"]["mpi_ranks"])
+    run = run_engine(deck, log, params["N"], products, params["engine"]["mpi_ranks"], engine)
     series = np.loadtxt(series_file, comments="#", ndmin=2)
     try:
         check_series(series, params, log)
     except EngineError:
         mark_incomplete(products)
         raise
+    if engine_dump != dump_file:
+        _gzip(engine_dump, dump_file)
+    products = [series_file, dump_file]
     summary = {
         "system": params["system"], "seed": params["seed"],
         "Gamma": params["Gamma"], "f": params["f"], "amplitude": params["amplitude"],

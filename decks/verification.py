@@ -1,4 +1,8 @@
-"""Small verification scenes run on the real engine: the sliding disk."""
+"""Small verification scenes on the real engines: binary collisions and the sliding disk.
+
+Both run the ``disks`` deck of the configured engine (templates/disks.lmp.j2,
+templates/liggghts/disks.lig.j2), which records every disk at every ``every`` steps.
+"""
 
 from __future__ import annotations
 
@@ -7,34 +11,68 @@ from typing import Any
 
 import numpy as np
 
-from decks.engine import run_lammps
+from decks.engine import run_engine
 from decks.render import render
+from decks.stages import DECKS
 from granwave import physics
+
+#: Columns of the verification dump, in order.
+COLUMNS = ("id", "radius", "mass", "x", "y", "vx", "vy", "omegaz")
+
+
+def run_disks(
+    params: dict[str, Any], workdir: Path, disks: list[dict[str, float]], *, wall: bool,
+    gravity: float, steps: int, every: int = 1, box: tuple[float, float] = (1.0, 1.0),
+    legacy_wall: bool = False,
+) -> dict[str, np.ndarray]:
+    """Run the verification deck on ``disks`` (dicts of x, y, radius, vx, vy).
+
+    Returns ``t`` (s, shape (frames,)) and each of :data:`COLUMNS` with shape
+    (frames, disks).
+    """
+    from analysis.readers import iter_tables  # the analysis owns dump parsing
+
+    workdir.mkdir(parents=True, exist_ok=True)
+    engine = params["engine"]["name"]
+    deck = (workdir / "disks").with_suffix(DECKS[engine]["suffix"])
+    out = workdir / "disks.dump"
+    template = "disks.lmp.j2" if engine == "lammps" else "liggghts/disks.lig.j2"
+    deck.write_text(render(template, {
+        **params, "gravity": gravity, "moving": False, "wall": wall, "disks": disks,
+        "legacy_wall": legacy_wall, "W": box[0], "H": box[1],
+        "skin": 0.2 * min(d["radius"] for d in disks), "every": every, "steps": steps,
+        "out_file": out.name,
+    }))
+    run_engine(deck, workdir / "disks.log", len(disks), [out], 1, engine)
+    steps_seen, tables = [], []
+    for step, _, names, table in iter_tables(out):
+        if names != COLUMNS:
+            raise ValueError(f"{out}: columns {names}, expected {COLUMNS}")
+        steps_seen.append(step)
+        tables.append(table)
+    data = np.array(tables)
+    result = {name: data[:, :, i] for i, name in enumerate(COLUMNS)}
+    result["t"] = (np.array(steps_seen) - steps_seen[0]) * params["timestep"]
+    return result
 
 
 def sliding_disk(
     params: dict[str, Any], workdir: Path, v0: float = 5.0, duration: float = 0.03,
     legacy_wall: bool = False,
 ) -> dict[str, np.ndarray]:
-    """Run one disk of mean radius sliding at ``v0`` (cm/s) on the fixed plate.
+    """One disk of mean radius sliding at ``v0`` (cm/s) on the fixed plate, without spin.
 
     It starts at its equilibrium overlap m g / k_n so that no normal bounce disturbs the
     friction. Returns the arrays ``t`` (s), ``vx`` (cm/s), ``omega`` (rad/s), ``y`` (cm).
     """
-    workdir.mkdir(parents=True, exist_ok=True)
     radius = params["particles"]["radius_mean"]
     mass = float(physics.disk_mass(radius, params["particles"]["areal_density"]))
     y0 = radius - mass * params["gravity"] / params["contact"]["k_n"]
-    deck = workdir / "sliding.lmp"
-    out = workdir / "sliding.txt"
-    deck.write_text(render("sliding.lmp.j2", {
-        **params, "W": 8 * radius, "radius": radius, "y0": y0, "v0": v0,
-        "skin": 0.2 * radius, "moving": False, "legacy_wall": legacy_wall,
-        "every": 10, "steps": round(duration / params["timestep"]), "out_file": out.name,
-    }))
-    run_lammps(deck, workdir / "sliding.log", 1, [out])
-    t, vx, omega, y = np.loadtxt(out, unpack=True)
-    return {"t": t, "vx": vx, "omega": omega, "y": y}
+    disk = {"x": 4 * radius, "y": y0, "radius": radius, "vx": v0, "vy": 0.0}
+    r = run_disks(params, workdir, [disk], wall=True, gravity=params["gravity"],
+                  steps=round(duration / params["timestep"]), every=10,
+                  box=(8 * radius, 1.0), legacy_wall=legacy_wall)
+    return {"t": r["t"], "vx": r["vx"][:, 0], "omega": r["omegaz"][:, 0], "y": r["y"][:, 0]}
 
 
 def binary_collision(
@@ -54,47 +92,35 @@ def binary_collision(
     Returns
     -------
     dict
-        ``e`` (normal restitution), ``duration`` (s, steps in contact × dt), and for the
-        disk–disk case the total momentum and angular momentum before and after,
-        ``P0``, ``P1`` (g cm/s, 2-vectors) and ``L0``, ``L1`` (g cm²/s, about the origin,
-        spin I ω with I = m a²/2 included).
+        ``e`` (normal restitution), ``duration`` (s, steps in contact × dt), ``t_c`` (the
+        closed-form contact time), and for the disk–disk case the total momentum and
+        angular momentum before and after, ``P0``, ``P1`` (g cm/s, 2-vectors) and ``L0``,
+        ``L1`` (g cm²/s, about the origin, spin I ω with I = m a²/2 included).
     """
-    from analysis.readers import iter_tables  # the analysis owns dump parsing
-
-    workdir.mkdir(parents=True, exist_ok=True)
     wall = r2 is None
     gap = 0.05 * r1  # start just apart: contact within a few hundred steps
+    density = params["particles"]["areal_density"]
+    m_e = float(physics.disk_mass(r1, density))
     if wall:
         disks = [{"x": 0.5, "y": r1 + gap, "radius": r1, "vx": 0.0, "vy": -v_rel}]
-        width, height = 1.0, 1.0
+        box = (1.0, 1.0)
     else:
         disks = [{"x": 1.0, "y": 0.5, "radius": r1, "vx": 0.5 * v_rel, "vy": 0.0},
                  {"x": 1.0 + np.sqrt((r1 + r2) ** 2 - b**2) + gap, "y": 0.5 + b, "radius": r2,
                   "vx": -0.5 * v_rel, "vy": 0.0}]
-        width, height = 4.0, 2.0
-    m_e = float(physics.disk_mass(r1, params["particles"]["areal_density"]))
-    if not wall:
-        m_e = physics.reduced_mass(
-            m_e, float(physics.disk_mass(r2, params["particles"]["areal_density"])))
+        box = (4.0, 2.0)
+        m_e = physics.reduced_mass(m_e, float(physics.disk_mass(r2, density)))
     t_c = physics.contact_time(params["contact"]["k_n"], params["contact"]["gamma_n"], m_e)
     steps = round((3.0 * t_c + 2.0 * gap / v_rel) / params["timestep"])
-    deck, out = workdir / "collision.lmp", workdir / "collision.dump"
-    deck.write_text(render("collision.lmp.j2", {
-        **params, "gravity": 0.0, "moving": False, "wall": wall, "disks": disks,
-        "W": width, "H": height, "skin": 0.2 * r1, "every": 1, "steps": steps,
-        "out_file": out.name,
-    }))
-    run_lammps(deck, workdir / "collision.log", len(disks), [out])
-    frames = [table for _, _, _, table in iter_tables(out)]
-    data = np.array(frames)  # (frames, disks, [id radius mass x y vx vy omegaz])
-    rad, mass, x, y, vx, vy, w = (data[:, :, k] for k in range(1, 8))
+    r = run_disks(params, workdir, disks, wall=wall, gravity=0.0, steps=steps, box=box)
+    rad, mass, x, y, vx, vy, w = (r[k] for k in ("radius", "mass", "x", "y", "vx", "vy",
+                                                 "omegaz"))
     dt = params["timestep"]
     if wall:
         touching = y[:, 0] - rad[:, 0] < 0.0
-        e = -vy[-1, 0] / vy[0, 0]
-        return {"e": float(e), "duration": float(touching.sum() * dt), "t_c": t_c}
-    dist = np.hypot(x[:, 1] - x[:, 0], y[:, 1] - y[:, 0])
-    touching = dist < rad[:, 0] + rad[:, 1]
+        return {"e": float(-vy[-1, 0] / vy[0, 0]), "duration": float(touching.sum() * dt),
+                "t_c": t_c}
+    touching = np.hypot(x[:, 1] - x[:, 0], y[:, 1] - y[:, 0]) < rad[:, 0] + rad[:, 1]
     k = int(np.argmax(touching))  # first step in contact: the normal of the impact
     n = np.array([x[k, 1] - x[k, 0], y[k, 1] - y[k, 0]])
     n /= np.linalg.norm(n)

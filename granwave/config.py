@@ -192,6 +192,13 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
                 f"config keys 'systems.{name}.Gamma' = {sysc['Gamma']!r} / "
                 f"'systems.{name}.f' = {sysc['f']!r} have values equal to 6 digits"
             )
+    eng = cfg["engine"]
+    if eng["name"] == "liggghts" and eng["frame"] == "lab":
+        problems.append("config key 'engine.frame' = 'lab' is impossible with liggghts: its "
+                        "primitive walls cannot move (use plate or auto)")
+    if eng["name"] == "liggghts" and eng["mpi_ranks"] != 1:
+        problems.append(f"config key 'engine.mpi_ranks' = {eng['mpi_ranks']!r}: the liggghts "
+                        "engine runs on one rank")
     fig = cfg["figures"]
     if fig["system"] not in cfg["systems"]:
         problems.append(

@@ -132,8 +132,10 @@ properties:
     default: {}
     properties:
       name:
-        description: Simulation engine.
-        enum: [lammps]
+        description: >
+          Simulation engine: lammps (the pinned PyPI wheel) or liggghts (Debian's
+          LIGGGHTS-PUBLIC 3.8.0, plate frame only, one rank).
+        enum: [lammps, liggghts]
         default: lammps
       frame:
         description: >

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -10,6 +11,14 @@ from decks import stages
 from granwave.config import Point, load_config, relax_params, vibrate_params
 
 ROOT = Path(__file__).resolve().parent.parent
+
+#: Both engines; LIGGGHTS is skipped only where its binary is truly absent.
+ENGINES = [
+    "lammps",
+    pytest.param("liggghts", marks=pytest.mark.skipif(
+        shutil.which("liggghts") is None,
+        reason="LIGGGHTS binary not found (apt-get install -y liggghts)")),
+]
 
 
 def tiny_config(**overrides) -> dict:
@@ -46,3 +55,9 @@ def vibrated(tiny_cfg, relaxed, tmp_path_factory) -> Path:
     d = tmp_path_factory.mktemp("vibrated")
     stages.vibrate(vibrate_params(tiny_cfg, Point("tiny", 1, 3.0, 10.0)), relaxed, d)
     return d
+
+
+@pytest.fixture(params=ENGINES)
+def engine_params(request) -> dict:
+    """Relax-level parameters of the tiny config for each engine."""
+    return relax_params(load_config(tiny_config(engine={"name": request.param})), "tiny", 1)

@@ -13,6 +13,7 @@ from decks import stages
 from granwave import bouncing_ball as bb
 from granwave import physics
 from granwave.config import Point, load_config, relax_params, vibrate_params
+from tests.conftest import ENGINES
 
 E_PW = physics.restitution(1e7, 1e4, float(physics.disk_mass(0.1, 5.0)))
 
@@ -53,10 +54,12 @@ def test_period_doubling_at_the_plate_restitution():
     assert iv[::2].std() < 1e-6 and iv[1::2].std() < 1e-6
 
 
-@pytest.fixture(scope="module")
-def single_disk(tmp_path_factory):
-    """A single mean-size disk on the plate (MD), vibrated at Γ = 2.5 and 4.5, 25 periods."""
+@pytest.fixture(scope="module", params=ENGINES)
+def single_disk(request, tmp_path_factory):
+    """A single mean-size disk on the plate (MD, each engine), vibrated at Γ = 2.5 and 4.5
+    for 25 periods."""
     raw = {"systems": {"one": {"W": 1.0, "N": 1, "Gamma": [2.5, 4.5], "f": [10.0]}},
+           "engine": {"name": request.param},
            "particles": {"radius_std": 0.0}, "relax": {"steps": 100000},
            "vibrate": {"periods": 25},
            "figures": {"system": "one", "U_t_gammas": [2.5], "U_a_gammas": [2.5],

@@ -7,18 +7,12 @@ import pytest
 
 from decks.verification import binary_collision
 from granwave import physics
-from granwave.config import load_config, relax_params
-from tests.conftest import tiny_config
-
-
-@pytest.fixture(scope="module")
-def params():
-    return relax_params(load_config(tiny_config()), "tiny", 1)
 
 
 @pytest.mark.parametrize("radius", [0.06, 0.1, 0.14])
 @pytest.mark.parametrize("wall", [False, True], ids=["disk-disk", "disk-plate"])
-def test_head_on_restitution_and_duration(params, tmp_path, radius, wall):
+def test_head_on_restitution_and_duration(engine_params, tmp_path, radius, wall):
+    params = engine_params
     res = binary_collision(params, tmp_path, radius, None if wall else radius)
     m = float(physics.disk_mass(radius, 5.0))
     m_e = physics.reduced_mass(m, None if wall else m)
@@ -40,8 +34,8 @@ def test_spec_restitution_values_at_mean_size():
     assert physics.restitution(1e7, 1e4, m) == pytest.approx(0.080, abs=1e-3)
 
 
-def test_oblique_collision_conserves_momentum_and_angular_momentum(params, tmp_path):
-    res = binary_collision(params, tmp_path, 0.08, 0.12, v_rel=20.0, b=0.1)
+def test_oblique_collision_conserves_momentum_and_angular_momentum(engine_params, tmp_path):
+    res = binary_collision(engine_params, tmp_path, 0.08, 0.12, v_rel=20.0, b=0.1)
     assert res["duration"] > 0  # they did touch, with friction (μ = 0.2) acting
     # pair forces are equal and opposite: momentum to rounding
     np.testing.assert_allclose(res["P1"], res["P0"], atol=1e-12)

@@ -76,6 +76,7 @@ BAD = [
     ("accuracy", 1e-12, ["accuracy", "1e-12"]),
     ("engine.name", "gromacs", ["engine.name", "'gromacs'"]),
     ("engine.mpi_ranks", 0, ["engine.mpi_ranks", "0"]),
+    ("engine.frame", "moon", ["engine.frame", "'moon'"]),
     ("figures.system", "nope", ["figures.system", "'nope'"]),
     ("figures.U_t_gammas", [2.5], ["figures.U_t_gammas", "2.5"]),
     ("figures.spacetime_gamma", 7.0, ["figures.spacetime_gamma", "7.0"]),
@@ -141,3 +142,13 @@ def test_accuracy_resolves_to_the_largest_timestep_that_meets_it(tmp_path):
     assert timestep_for_accuracy(0.005, front) == (1e-6, 0.004)
     with pytest.raises(ValueError, match="that accurate"):
         timestep_for_accuracy(-1.0, front)
+
+
+def test_liggghts_needs_the_plate_frame_and_one_rank():
+    with pytest.raises(ConfigError, match="'engine.frame' = 'lab' is impossible"):
+        load_config(_with("engine", {"name": "liggghts", "frame": "lab"}))
+    with pytest.raises(ConfigError, match="engine.mpi_ranks"):
+        load_config(_with("engine", {"name": "liggghts", "mpi_ranks": 2}))
+    cfg = load_config(_with("engine", {"name": "liggghts"}))
+    assert relax_params(cfg, "tiny", 1)["engine"]["frame"] == "plate"
+    assert relax_params(load_config(tiny_config()), "tiny", 1)["engine"]["frame"] == "lab"

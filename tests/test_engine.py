@@ -109,12 +109,17 @@ def test_bad_restart_fails_loudly(tiny_cfg, tmp_path):
     assert not (tmp_path / "run" / "summary.json").exists()
 
 
-def test_sunk_disk_is_detected():
-    params = {"guards": {"max_overlap_fraction": 0.75}}
+def test_sunk_disk_and_blow_up_are_detected(tiny_cfg):
+    params = vibrate_params(tiny_cfg, Point("tiny", 1, 3.0, 10.0))
     series = np.zeros((3, len(stages.SERIES_COLUMNS)))
+    series[1, stages.SERIES_COLUMNS.index("ke")] = 1e12
+    with pytest.raises(EngineError, match="kinetic-energy blow-up"):
+        stages.check_series(series, params, "log")
+    series[1, stages.SERIES_COLUMNS.index("ke")] = 1.0
     series[1, stages.SERIES_COLUMNS.index("plate_overlap")] = 0.8
     with pytest.raises(EngineError, match="overlaps the plate"):
         stages.check_series(series, params, "log")
+    series[1, stages.SERIES_COLUMNS.index("plate_overlap")] = 0.0
     series[1, 3] = np.nan
     with pytest.raises(EngineError, match="non-finite"):
         stages.check_series(series, params, "log")

@@ -23,13 +23,15 @@ def _deceleration(run) -> float:
     return -np.polyfit(run["t"][sliding], run["vx"][sliding], 1)[0]
 
 
-def test_plate_friction_is_coulomb(params, tmp_path):
+def test_plate_friction_is_coulomb(engine_params, tmp_path):
+    params = engine_params
     run = sliding_disk(params, tmp_path, v0=5.0)
     # Sliding: constant Coulomb force μ m g; the fit over 10^4 steps has no noise beyond
     # the history spring's first loading (~μg/k_s·m, 1e-4 of the slope), so 1 %.
     assert _deceleration(run) == pytest.approx(MU_G, rel=0.01)
     # Rolling without slip at v0 / (1 + I/(m a²)) = 2/3 v0. With no tangential dashpot the
-    # stuck history spring rings at ~μg/ω_t ≈ 0.014 cm/s: averaged out, 0.5 % of 3.33.
+    # stuck history spring rings (LAMMPS ~0.014 cm/s, LIGGGHTS ~0.015, whose history reset
+    # differs): averaged over the last 10 ms, within 0.5 % of 3.33.
     final = run["vx"][run["t"] > 0.02].mean()
     assert final == pytest.approx(5.0 * 2.0 / 3.0, rel=0.005)
     omega_a = run["omega"][run["t"] > 0.02].mean() * params["particles"]["radius_mean"]

@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import re
+import shutil
 import subprocess
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 import yaml
@@ -31,12 +33,43 @@ def planned_jobs(workdir) -> dict[str, int]:
             if m[1] != "total"}
 
 
-@pytest.fixture(scope="module")
-def quick_run(tmp_path_factory):
-    work = tmp_path_factory.mktemp("quick")
-    (work / "config.yaml").write_text((ROOT / "config" / "quick.yaml").read_text())
+def _quick(tmp_path_factory, engine: str):
+    work = tmp_path_factory.mktemp(f"quick_{engine}")
+    cfg = yaml.safe_load((ROOT / "config" / "quick.yaml").read_text())
+    cfg["engine"] = {"name": engine}
+    (work / "config.yaml").write_text(yaml.safe_dump(cfg))
     snakemake(work)
     return work
+
+
+@pytest.fixture(scope="module")
+def quick_run(tmp_path_factory):
+    return _quick(tmp_path_factory, "lammps")
+
+
+@pytest.fixture(scope="module")
+def quick_liggghts(tmp_path_factory):
+    if shutil.which("liggghts") is None:
+        pytest.skip("LIGGGHTS binary not found (apt-get install -y liggghts)")
+    return _quick(tmp_path_factory, "liggghts")
+
+
+def test_quick_profile_on_liggghts(quick_liggghts, quick_run):
+    """engine: liggghts runs the same DAG, analysis and figures; the observables agree with
+    LAMMPS's statistically (chaotic runs from differently relaxed piles)."""
+    lig = pd.read_csv(quick_liggghts / "results" / "aggregate.csv").set_index(["system", "Gamma"])
+    lam = pd.read_csv(quick_run / "results" / "aggregate.csv").set_index(["system", "Gamma"])
+    for stem in FIGURES:
+        assert (quick_liggghts / "figures" / f"{stem}.png").stat().st_size > 10_000
+    summary = (quick_liggghts / "results" / "main" / "seed1" / "G3_f10" / "summary.json")
+    assert "LIGGGHTS" in summary.read_text()
+    g2_lig, g2_lam = lig.loc[("main", 2.0)], lam.loc[("main", 2.0)]
+    # the same impact rhythm (period 1 at Γ = 2) and the same collision velocity to 10 %
+    assert g2_lig["collision_period_over_T"] == pytest.approx(1.0, abs=0.05)
+    assert g2_lig["collision_velocity"] == pytest.approx(g2_lam["collision_velocity"], rel=0.1)
+    # peak U differs between runs by its spread over collisions: within 3 standard errors
+    err = 3 * np.hypot(g2_lig["peak_U_err"], g2_lam["peak_U_err"])
+    assert abs(g2_lig["peak_U"] - g2_lam["peak_U"]) < err
 
 
 def test_quick_profile_end_to_end(quick_run):
