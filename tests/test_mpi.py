@@ -26,8 +26,9 @@ def test_two_ranks_agree_with_one(relaxed, vibrated, tmp_path):
     # (measured 2.5e-6 cm by T/4), so 1e-5 cm, 1e-4 of a radius
     early = one["t"] < 0.025
     np.testing.assert_allclose(two["com_y"][early], one["com_y"][early], atol=1e-5)
-    np.testing.assert_allclose(two["p"][early], one["p"][early], rtol=1e-3,
-                               atol=1e-3 * one["p"].max())
+    # contact forces are k_n × overlap: 2.5e-6 cm of difference is ~25 dyn a contact,
+    # 0.4 % of p measured, so 1 %
+    np.testing.assert_allclose(two["p"][early], one["p"][early], rtol=1e-2)
     # over the period (chaotic after the landing) the mean horizontal speed agrees
     # statistically: to 30 %, less than U's own variation between collisions
     assert two["U"].mean() == pytest.approx(one["U"].mean(), rel=0.3)
