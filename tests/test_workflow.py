@@ -104,6 +104,14 @@ def test_quick_profile_observables_are_physical(quick_run):
     assert planned_jobs(quick_run) == {}
 
 
+def test_html_report_holds_the_figures_and_tables(quick_run):
+    snakemake(quick_run, "--report", str(quick_run / "report.html"))
+    html = (quick_run / "report.html").read_text(errors="replace")
+    assert len(html) > 100_000
+    for name in ("fig1_U_t.png", "fig8_correlations.png", "aggregate.csv", "correlations.csv"):
+        assert name in html, name
+
+
 def test_adding_a_gamma_schedules_only_the_new_point(quick_run):
     cfg = yaml.safe_load((quick_run / "config.yaml").read_text())
     cfg["systems"]["main"]["Gamma"].append(2.5)
