@@ -5,6 +5,7 @@ Which Γ values feed which figure is config (``figures:`` in config.yaml), not c
 
 from __future__ import annotations
 
+import json
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -89,10 +90,13 @@ def fig_u_a(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fig
     for gamma in opts["U_a_gammas"]:
         run = _run(results, opts, table, gamma)
         d = pd.read_csv(run / "U_a.csv")
-        obs = pd.read_json(run / "observables.json", typ="series")
-        (line,) = ax.plot(d["t_over_T"], d["U_a"], label=f"Γ = {gamma:g}: τ/T = "
-                          f"{obs['tau_over_T']:.3f}")
-        ax.plot([obs["tau_over_T"]], [0.5], "o", color=line.get_color())
+        obs = json.loads((run / "observables.json").read_text())
+        tau = obs["tau_over_T"]
+        text = (f"τ/T = {tau:.3f}" if np.isfinite(tau)
+                else f"τ/T > {obs['tau_lower_bound_over_T']:.2f}")
+        (line,) = ax.plot(d["t_over_T"], d["U_a"], label=f"Γ = {gamma:g}: {text}")
+        if np.isfinite(tau):
+            ax.plot([tau], [0.5], "o", color=line.get_color())
     ax.axhline(0.5, color="0.7", lw=0.8, ls="--")
     ax.set_xlabel("t / T after the U peak")
     ax.set_ylabel("U_a")
@@ -117,10 +121,17 @@ def fig_peaks(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.F
 
 
 def fig_tau(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """Decay time τ/T vs Γ."""
+    """Decay time τ/T vs Γ; censored points (U_a above 1/2 until the next collision) are
+    drawn as lower bounds at the window length."""
     d = _by_gamma(table, opts)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    ax.errorbar(d["Gamma"], d["tau_over_T"], d["tau_err_over_T"], marker="o", capsize=3)
+    ax.errorbar(d["Gamma"], d["tau_over_T"], d["tau_err_over_T"], marker="o", capsize=3,
+                label="τ/T")
+    cens = d[~np.isfinite(d["tau_over_T"])]
+    if len(cens):
+        ax.scatter(cens["Gamma"], cens["tau_lower_bound_over_T"], marker="^",
+                   facecolors="none", edgecolors="tab:red", label="τ/T > (censored)")
+    ax.legend(frameon=False)
     ax.set_xlabel("Γ")
     ax.set_ylabel("τ / T")
     ax.set_title("Half-life of the horizontal speed after a collision")
@@ -136,9 +147,10 @@ def fig_phase(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.F
         if len(sel):
             ax.scatter(sel["Gamma"], sel["f"], marker=marker, color=colour, s=60, label=state)
     for _, r in rows.iterrows():
-        if np.isfinite(r["tau_over_T"]):
-            ax.annotate(f"{r['tau_over_T']:.2f}", (r["Gamma"], r["f"]), fontsize=7,
-                        xytext=(0, 7), textcoords="offset points", ha="center")
+        text = (f"{r['tau_over_T']:.2f}" if np.isfinite(r["tau_over_T"])
+                else f">{r['tau_lower_bound_over_T']:.1f}")
+        ax.annotate(text, (r["Gamma"], r["f"]), fontsize=7, xytext=(0, 7),
+                    textcoords="offset points", ha="center")
     ax.set_xlabel("Γ")
     ax.set_ylabel("f (Hz)")
     ax.set_title("Wave state (markers) and τ/T (numbers)")

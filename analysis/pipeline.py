@@ -7,8 +7,12 @@ Choices (documented once, here):
 - t_b, "just before" a collision: the last snapshot at or before the collision's start
   (the last sample where p ≤ M g). t_a, "just after": the first snapshot at or after the
   peak of U(t) that follows it, i.e. once the impact has set the disks moving sideways.
-- U_a(t) is averaged over one period after each U peak; τ is its half-life and its
-  uncertainty the standard error of the per-collision half-lives.
+- U_a(t) is averaged over the median time between collisions after each U peak (one
+  period in period-1 bouncing, two after the period doubling), so that no segment runs
+  into the next impact; τ is its half-life and its uncertainty the standard error of the
+  per-collision half-lives. Where U_a stays above 1/2 over that window (a pile whose
+  horizontal flow outlives the flight), τ is censored: NaN, with ``tau_censored`` true
+  and ``tau_lower_bound_over_T`` the window.
 - c(t) and the stroboscopic profiles skip the first ``transient_periods``. The strobe
   samples the snapshots at whole periods, where the plate is at its lowest (y = 0).
 """
@@ -26,11 +30,12 @@ from analysis.fields import FIELD_NAMES, bin_edges, binned_fields
 from analysis.frames import frame_to_lab, series_to_lab
 from analysis.readers import iter_frames, read_series
 from analysis.stats import VelocityAutocorrelation, aligned_decay, half_life, pearson
+from analysis.waves import MIN_BINS as MIN_WAVE_BINS
 from analysis.waves import MIN_SAMPLES, wave_order
 from decks.stages import read_json, write_json
 
-#: Fewer bins than this make the field correlations and the wave spectrum meaningless
-#: (the narrow tube has 2–3); those observables are then NaN / "undetermined".
+#: Fewer bins than this make the field correlations meaningless (the narrow tube has
+#: 2–3): they are then NaN; the wave state needs waves.MIN_BINS, else "undetermined".
 MIN_BINS = 4
 
 #: Files :func:`analyse_run` writes into a run directory.
@@ -77,9 +82,12 @@ def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
     peak_u = np.array([u[c.u_peak] for c in found])
     v_coll = ev.collision_velocity(t, s["com_y"], s["v_plate"], found) / v0
     lag = ev.rise_times(t, u, found) - t[[c.peak for c in found]] if found else np.array([])
+    lag = np.abs(lag)
 
     # ---- U_a(t) and τ ----
-    length = int(round(period / dt_series))
+    peaks_t = t[[c.peak for c in found]]
+    window = float(np.median(np.diff(peaks_t))) if len(found) > 1 else period
+    length = int(round(window / dt_series))
     u_a, segments = aligned_decay(u, np.array([c.u_peak for c in found], int), length)
     t_a = np.arange(length) * dt_series
     tau = half_life(t_a, u_a)
@@ -133,11 +141,12 @@ def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
                  ).to_csv(run_dir / "c_t.csv", index=False)
 
     # ---- waves ----
-    if spatial and len(strobe) >= MIN_SAMPLES:
+    if n_bins >= MIN_WAVE_BINS and len(strobe) >= MIN_SAMPLES:
         waves = wave_order(np.array(strobe), opts["wave_min_amplitude"])
-        wave = {"wave_state": waves.state, "wave_share_half": waves.share_half,
-                "wave_share_quarter": waves.share_quarter,
-                "wave_share_static": waves.share_static,
+        wave = {"wave_state": waves.state, "wave_order_half": waves.order_half,
+                "wave_order_quarter": waves.order_quarter,
+                "wave_order_static": waves.order_static,
+                "wave_share_half": waves.share_half, "wave_share_quarter": waves.share_quarter,
                 "wave_amplitude": waves.amplitude, "wave_samples": waves.samples}
     else:
         wave = {"wave_state": "undetermined", "wave_samples": len(strobe)}
@@ -150,11 +159,12 @@ def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
     obs: dict[str, Any] = {
         "system": params["system"], "seed": params["seed"], "Gamma": gamma, "f": f,
         "n_collisions": len(found),
-        "collision_period_over_T": float(np.median(np.diff(t[[c.peak for c in found]])) / period)
-        if len(found) > 1 else float("nan"),
+        "collision_period_over_T": window / period if len(found) > 1 else float("nan"),
         "U_mean": float(u.mean()),
-        "rise_lag_max_over_T": float(np.max(np.abs(lag)) / period) if lag.size else float("nan"),
+        "rise_lag_max_over_T": float(lag.max() / period) if lag.size else float("nan"),
+        "rise_lag_median_over_T": float(np.median(lag) / period) if lag.size else float("nan"),
         "tau_over_T": tau / period, "tau_err_over_T": tau_err / period, "tau": tau,
+        "tau_censored": bool(np.isnan(tau)), "tau_lower_bound_over_T": window / period,
         "n_correlation_collisions": len(r["Vx"]),
         **wave,
     }

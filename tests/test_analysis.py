@@ -8,7 +8,7 @@ import pytest
 from analysis import events as ev
 from analysis.fields import binned_fields, fill_periodic, periodic_derivative
 from analysis.stats import VelocityAutocorrelation, aligned_decay, half_life, pearson
-from analysis.waves import wave_order
+from analysis.waves import SIGNIFICANCE, wave_order
 
 
 def test_periodic_derivative_of_sine_is_cosine():
@@ -89,30 +89,55 @@ def test_velocity_autocorrelation_of_planted_oscillation():
 
 
 def _profiles(pattern, periods=28, n=40, noise=0.0, seed=0):
+    """Strobe profiles: a bouncing mean height plus pattern(k, x) plus white noise."""
     rng = np.random.default_rng(seed)
     x = np.arange(n) / n
-    rows = [1.0 + 0.2 * k % 0.3 + pattern(k) * np.cos(2 * np.pi * 2 * x) for k in range(periods)]
+    rows = [1.0 + 0.2 * k % 0.3 + pattern(k, x) for k in range(periods)]
     return np.array(rows) + rng.normal(0, noise, (periods, n))
 
 
+def _mode(x):
+    return np.cos(2 * np.pi * 2 * x)
+
+
 def test_wave_that_flips_every_period_is_f2():
-    w = wave_order(_profiles(lambda k: 0.3 * (-1) ** k, noise=0.05), 0.05)
-    assert w.state == "f/2" and w.share_half > 0.8
+    # noise of the same rms as the wave (the paper-scale runs have about that much)
+    w = wave_order(_profiles(lambda k, x: 0.3 * (-1) ** k * _mode(x), noise=0.2), 0.05)
+    assert w.state == "f/2" and w.order_half > 2 * SIGNIFICANCE
+
+
+def test_drifting_f2_wave_is_still_f2():
+    # the standing wave's nodes wander by 1/80 of the box per period
+    def drifting(k, x):
+        return 0.3 * (-1) ** k * np.cos(2 * np.pi * 2 * (x - k / 80))
+    w = wave_order(_profiles(drifting, noise=0.2), 0.05)
+    assert w.state == "f/2"
 
 
 def test_wave_that_repeats_every_four_periods_is_f4():
-    w = wave_order(_profiles(lambda k: 0.3 * np.cos(np.pi * k / 2 + 0.4), noise=0.05), 0.05)
-    assert w.state == "f/4" and w.share_quarter > 0.8
+    w = wave_order(_profiles(lambda k, x: 0.3 * np.cos(np.pi * k / 2 + 0.4) * _mode(x),
+                             noise=0.2), 0.05)
+    assert w.state == "f/4" and w.order_quarter > 2 * SIGNIFICANCE
 
 
-def test_noise_is_none():
-    w = wave_order(_profiles(lambda k: 0.0, noise=0.3, seed=5), 0.05)
-    assert w.state == "none" and w.share_half < 0.2 and w.share_quarter < 0.2
+@pytest.mark.parametrize("seed", range(20))
+def test_noise_is_none(seed):
+    w = wave_order(_profiles(lambda k, x: 0.0 * x, noise=0.3, seed=seed), 0.05)
+    assert w.state == "none"
+    assert w.order_half < SIGNIFICANCE and w.order_quarter < SIGNIFICANCE
+
+
+def test_noise_on_the_fewest_bins_is_none():
+    for seed in range(200):
+        w = wave_order(_profiles(lambda k, x: 0.0 * x, n=8, noise=0.3, seed=seed), 0.05)
+        assert w.state == "none", seed
+    with pytest.raises(ValueError, match="x bins"):
+        wave_order(_profiles(lambda k, x: 0.0 * x, n=4), 0.05)
 
 
 def test_frozen_pattern_is_other_and_tiny_wave_is_none():
-    assert wave_order(_profiles(lambda k: 0.3), 0.05).state == "other"
-    assert wave_order(_profiles(lambda k: 0.01 * (-1) ** k), 0.05).state == "none"
+    assert wave_order(_profiles(lambda k, x: 0.3 * _mode(x), noise=0.05), 0.05).state == "other"
+    assert wave_order(_profiles(lambda k, x: 0.01 * (-1) ** k * _mode(x)), 0.05).state == "none"
 
 
 def test_collisions_from_planted_impacts():
