@@ -32,6 +32,7 @@ def relaxed_pile(cfg: dict[str, Any], workdir: Path) -> Path:
     """Pack and relax the ``bench`` system (reused if already there); the restart path."""
     restart = workdir / "relax" / "relax.restart"
     if not restart.exists():
+        workdir.mkdir(parents=True, exist_ok=True)
         params = relax_params(cfg, "bench", 1)
         stages.pack(params, workdir / "pack.data", workdir / "pack.json")
         stages.relax(params, workdir / "pack.data", workdir / "relax")
