@@ -73,6 +73,7 @@ def throughput(work: Path) -> list[dict]:
 
 def dag_overhead(work: Path) -> dict[str, float]:
     """Quick profile through Snakemake on 1 core against the sum of its engine runs."""
+    work.mkdir(parents=True, exist_ok=True)
     (work / "config.yaml").write_text((ROOT / "config" / "quick.yaml").read_text())
     start = time.perf_counter()
     subprocess.run([sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
