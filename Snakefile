@@ -3,7 +3,9 @@
 # decks/ and analysis/, which the tests call directly.
 from pathlib import Path
 
-from granwave.config import find_point, load_config, points, relax_params, vibrate_params
+from granwave.config import (
+    find_point, load_config, points, relax_params, runtime_minutes, vibrate_params,
+)
 from decks import stages
 from analysis import figures, pipeline
 
@@ -28,6 +30,20 @@ def run_dir(pt):
 
 def point_of(w):
     return find_point(CFG, w.system, int(w.seed), w.point)
+
+
+# what a scheduler is asked for (profiles/slurm); estimated from the measured engine cost
+ENGINE_RESOURCES = {"mem_mb": CFG["resources"]["mem_mb"],
+                    "cpus_per_task": CFG["engine"]["mpi_ranks"]}
+
+
+def relax_minutes(w):
+    return runtime_minutes(CFG, w.system, CFG["relax"]["steps"])
+
+
+def vibrate_minutes(w):
+    pt = point_of(w)
+    return runtime_minutes(CFG, pt.system, vibrate_params(CFG, pt)["steps"])
 
 
 report: "report/workflow.rst"
@@ -61,6 +77,9 @@ rule relax:
     params:
         p=lambda w: relax_params(CFG, w.system, int(w.seed)),
     threads: CFG["engine"]["mpi_ranks"]
+    resources:
+        runtime=relax_minutes,
+        **ENGINE_RESOURCES,
     run:
         stages.relax(params.p, Path(input[0]), Path(output.restart).parent)
 
@@ -78,6 +97,9 @@ rule vibrate:
     params:
         p=lambda w: vibrate_params(CFG, point_of(w)),
     threads: CFG["engine"]["mpi_ranks"]
+    resources:
+        runtime=vibrate_minutes,
+        **ENGINE_RESOURCES,
     run:
         stages.vibrate(params.p, Path(input[0]), Path(output.summary).parent)
 

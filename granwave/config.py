@@ -275,6 +275,14 @@ def points(cfg: dict[str, Any]) -> list[Point]:
     ]
 
 
+def runtime_minutes(cfg: dict[str, Any], system: str, steps: int) -> int:
+    """Scheduler runtime (minutes) of an engine job of ``steps`` steps of ``system``."""
+    res = cfg["resources"]
+    seconds = cfg["systems"][system]["N"] * steps * res["particle_step_seconds"]
+    seconds /= cfg["engine"]["mpi_ranks"]
+    return max(res["min_runtime_minutes"], math.ceil(res["runtime_factor"] * seconds / 60))
+
+
 def find_point(cfg: dict[str, Any], system: str, seed: int, key: str) -> Point:
     """The :class:`Point` whose directory name is ``key``."""
     for pt in points(cfg):

@@ -182,6 +182,36 @@ properties:
         exclusiveMinimum: 0
         maximum: 1
         default: 0.75
+  resources:
+    type: object
+    additionalProperties: false
+    default: {}
+    description: >
+      What each job asks a scheduler for (snakemake --profile profiles/slurm); local runs
+      ignore all but the cores. Runtimes are estimated from the measured engine cost.
+    properties:
+      particle_step_seconds:
+        description: >
+          Engine seconds per disk per step on one core: 800 disks ran at 1.6–3.0e4
+          steps/s here (bench/results/engine.md), i.e. 4–8e-8 s; the default takes the
+          slow end.
+        type: number
+        exclusiveMinimum: 0
+        default: 8.0e-8
+      runtime_factor:
+        description: Safety factor on the estimated runtime.
+        type: number
+        minimum: 1
+        default: 3
+      min_runtime_minutes:
+        type: integer
+        minimum: 1
+        default: 10
+      mem_mb:
+        description: Memory per job (MB); a 12800-disk run needs well under 1 GB.
+        type: integer
+        minimum: 100
+        default: 2000
   seeds:
     description: Random seeds; each gives an independent initial pile.
     type: array

@@ -13,6 +13,7 @@ import pytest
 import yaml
 
 from analysis.figures import FIGURES
+from granwave.config import find_point, load_config, points, runtime_minutes, vibrate_params
 from tests.conftest import ROOT
 
 
@@ -139,3 +140,31 @@ def test_bad_config_stops_before_any_job_and_keeps_results(quick_run):
     assert "systems.main.N" in proc.stderr + proc.stdout and "-100" in proc.stderr + proc.stdout
     after = sorted(p.relative_to(quick_run) for p in (quick_run / "results").rglob("*"))
     assert after == before
+
+
+def test_slurm_profile_gives_every_engine_job_its_resources(tmp_path):
+    """A dry run of the default config through profiles/slurm: each relax and vibrate job
+    asks for the runtime estimated from config (resources.*), memory and cores."""
+    (tmp_path / "config.yaml").write_text((ROOT / "config.yaml").read_text())
+    proc = snakemake(tmp_path, "-n", "--profile", str(ROOT / "profiles" / "slurm"))
+    cfg = load_config(ROOT / "config.yaml")
+    jobs = re.findall(r"^rule (\w+):\n(.*?)(?=^rule |\Z)", proc.stdout, re.M | re.S)
+    seen = {"relax": 0, "vibrate": 0}
+    for rule, body in jobs:
+        if rule not in seen:
+            continue
+        seen[rule] += 1
+        wild = dict(re.findall(r"(\w+)=([^,\s]+)", re.search(r"wildcards: (.*)", body)[1]))
+        res = dict(re.findall(r"(\w+)=([^,\s]+)", re.search(r"resources: (.*)", body)[1]))
+        if rule == "vibrate":
+            pt = find_point(cfg, wild["system"], int(wild["seed"]), wild["point"])
+            steps = vibrate_params(cfg, pt)["steps"]
+        else:
+            steps = cfg["relax"]["steps"]
+        assert int(res["runtime"]) == runtime_minutes(cfg, wild["system"], steps)
+        assert res["mem_mb"] == str(cfg["resources"]["mem_mb"])
+        assert res["cpus_per_task"] == str(cfg["engine"]["mpi_ranks"])
+        assert res["slurm_partition"] == "your_partition"
+    assert seen == {"relax": 2, "vibrate": len(points(cfg))}
+    # the main points need more than the minimum: 800 disks × 6e6 steps × 8e-8 s × 3
+    assert runtime_minutes(cfg, "main", 6_000_000) == 20
