@@ -53,6 +53,7 @@ rule all:
     input:
         "results/aggregate.csv",
         "results/correlations.csv",
+        "results/ensemble.csv",
         FIGURES,
 
 
@@ -121,8 +122,10 @@ rule aggregate:
     output:
         table=report("results/aggregate.csv", category="Tables"),
         corr=report("results/correlations.csv", category="Tables"),
+        ensemble=report("results/ensemble.csv", category="Tables"),
     run:
-        pipeline.aggregate([Path(p) for p in input], Path(output.table), Path(output.corr))
+        pipeline.aggregate([Path(p) for p in input], Path(output.table), Path(output.corr),
+                           Path(output.ensemble))
 
 
 rule figures:

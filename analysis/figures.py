@@ -18,6 +18,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis.fields import FIELD_NAMES  # noqa: E402
+from analysis.pipeline import ensemble  # noqa: E402
 from granwave.config import point_key  # noqa: E402
 
 FIELD_LABELS = {"Vx": "V_x", "Vy": "V_y", "m": "m", "h": "h",
@@ -41,10 +42,17 @@ def _run(results: Path, opts: dict[str, Any], table: pd.DataFrame, gamma: float)
 
 
 def _by_gamma(table: pd.DataFrame, opts: dict[str, Any]) -> pd.DataFrame:
-    """The figure system's rows at its first frequency, averaged over seeds."""
+    """The figure system's rows at its first frequency, averaged over seeds. With several
+    seeds the error bars are the standard error over seeds; with one, the run's own."""
     rows = table[table["system"] == opts["system"]]
     rows = rows[rows["f"] == rows["f"].min()]
-    return rows.groupby("Gamma").mean(numeric_only=True).reset_index()
+    mean = rows.groupby("Gamma").mean(numeric_only=True).reset_index()
+    if rows["seed"].nunique() > 1:
+        spread = ensemble(rows).set_index("Gamma")
+        for col, err in (("peak_U", "peak_U_err"), ("tau_over_T", "tau_err_over_T"),
+                         ("collision_velocity", "collision_velocity_err")):
+            mean[err] = mean["Gamma"].map(spread[f"{col}_sem"])
+    return mean
 
 
 def fig_u_t(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:

@@ -178,8 +178,28 @@ def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
     return obs
 
 
-def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path) -> pd.DataFrame:
-    """One row per run (``out_csv``), and the Γ × field correlation table (``corr_csv``)."""
+#: Per-run scalars whose mean and spread over seeds the ensemble table reports.
+ENSEMBLE_COLUMNS = ("tau_over_T", "peak_U", "collision_velocity", "wave_order_half",
+                    "wave_order_quarter", *(f"r_{n}" for n in FIELD_NAMES))
+
+
+def ensemble(table: pd.DataFrame) -> pd.DataFrame:
+    """Mean, standard deviation and standard error over seeds of each (system, f, Γ)."""
+    cols = [c for c in ENSEMBLE_COLUMNS if c in table]
+    groups = table.groupby(["system", "f", "Gamma"])
+    out = groups[cols].agg(["mean", "std", "count"])
+    out.columns = [f"{c}_{stat}" for c, stat in out.columns]
+    for c in cols:
+        out[f"{c}_sem"] = out[f"{c}_std"] / np.sqrt(out[f"{c}_count"])
+    out["seeds"] = groups["seed"].nunique()
+    out["wave_states"] = groups["wave_state"].agg(lambda s: "/".join(sorted(set(s))))
+    return out.reset_index()
+
+
+def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
+              ensemble_csv: Path) -> pd.DataFrame:
+    """One row per run (``out_csv``), the Γ × field correlation table (``corr_csv``) and
+    the mean and spread over seeds (``ensemble_csv``)."""
     table = pd.DataFrame([read_json(p) for p in obs_files])
     table = table.sort_values(["system", "seed", "f", "Gamma"]).reset_index(drop=True)
     table.to_csv(out_csv, index=False)
@@ -187,4 +207,5 @@ def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path) -> pd.DataFr
     corr = table.loc[table["n_correlation_collisions"] > 0,
                      ["system", "seed", "f", "Gamma", "n_correlation_collisions", *cols]]
     corr.to_csv(corr_csv, index=False)
+    ensemble(table).to_csv(ensemble_csv, index=False)
     return table

@@ -156,3 +156,20 @@ def test_collisions_from_planted_impacts():
     assert all(t[c.start] < t[c.peak] for c in found)
     # the U rise coincides with the force peak
     np.testing.assert_allclose(ev.rise_times(t, u, found), impacts, atol=2 * dt)
+
+
+def test_ensemble_over_seeds():
+    import pandas as pd
+
+    from analysis.pipeline import ensemble
+
+    rows = [{"system": "main", "f": 10.0, "Gamma": 3.0, "seed": s, "tau_over_T": tau,
+             "peak_U": 0.3, "wave_state": state}
+            for s, tau, state in ((1, 0.2, "f/2"), (2, 0.3, "f/2"), (3, 0.4, "none"))]
+    e = ensemble(pd.DataFrame(rows)).iloc[0]
+    assert e["seeds"] == 3
+    assert e["tau_over_T_mean"] == pytest.approx(0.3)
+    assert e["tau_over_T_std"] == pytest.approx(0.1)
+    assert e["tau_over_T_sem"] == pytest.approx(0.1 / np.sqrt(3))
+    assert e["peak_U_std"] == pytest.approx(0.0)
+    assert e["wave_states"] == "f/2/none"

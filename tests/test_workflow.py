@@ -85,6 +85,7 @@ def test_quick_profile_end_to_end(quick_run):
         for ext in ("png", "pdf"):
             assert (quick_run / "figures" / f"{stem}.{ext}").stat().st_size > 10_000, stem
     corr = pd.read_csv(quick_run / "results" / "correlations.csv")
+    assert len(pd.read_csv(quick_run / "results" / "ensemble.csv")) == 3
     assert set(corr["system"]) == {"main"}  # the tube's 2–3 bins give no fields
 
 
