@@ -1,0 +1,114 @@
+"""Scaling: cost per particle-step against N, MPI ranks, and fan-out of independent points.
+
+- N = 800, 3200, 12800 disks (W = 16, 64, 256 at the paper's depth), vibrated at Γ = 3
+  for 2·10⁴ steps on 1 and 2 MPI ranks: engine seconds per particle-step;
+- two independent 800-disk points one after the other and both at once (2 cores): the
+  fan-out efficiency;
+- from these, the projected wall time of a dense phase diagram (40 Γ × 5 f × 3 seeds,
+  30 periods each at f = 10 Hz) on this machine and on M cluster nodes.
+Writes results/scaling.{csv,json,md} and scaling.png.
+
+    .venv/bin/python bench/scaling.py       # about 10 minutes
+"""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from bench.common import RESULTS, relaxed_pile, scene_config, vibrate_point, write_results  # noqa: E402
+
+STEPS = 20_000
+SIZES = ((16.0, 800), (64.0, 3200), (256.0, 12800))
+
+
+def cfg_for(width: float, n: int, ranks: int = 1, periods: float = STEPS / 200_000):
+    return scene_config({"W": width, "N": n, "Gamma": [3.0], "f": [10.0]},
+                        relax={"steps": 100_000}, engine={"mpi_ranks": ranks},
+                        vibrate={"periods": periods})
+
+
+def one_point(width: float, n: int, ranks: int, root: Path, tag: str) -> float:
+    cfg = cfg_for(width, n, ranks)
+    s = vibrate_point(cfg, relaxed_pile(cfg_for(width, n), root / f"pile{n}"), 3.0, 10.0,
+                      root / f"run{n}_{ranks}_{tag}")
+    return s["engine_wall_s"]
+
+
+def main() -> None:
+    rows = []
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        for width, n in SIZES:
+            relaxed_pile(cfg_for(width, n), root / f"pile{n}")
+            for ranks in (1, 2):
+                wall = one_point(width, n, ranks, root, "solo")
+                rows.append({"N": n, "ranks": ranks, "steps": STEPS, "engine_wall_s": wall,
+                             "particle_step_s": wall * ranks / (n * STEPS),
+                             "steps_per_s": STEPS / wall})
+                print(rows[-1], flush=True)
+        start = time.perf_counter()
+        for k in range(2):
+            one_point(16.0, 800, 1, root, f"seq{k}")
+        sequential = time.perf_counter() - start
+        start = time.perf_counter()
+        with ProcessPoolExecutor(2) as pool:
+            list(pool.map(one_point, [16.0] * 2, [800] * 2, [1] * 2, [root] * 2,
+                          ["par0", "par1"]))
+        parallel = time.perf_counter() - start
+    table = pd.DataFrame(rows)
+    fan_out = sequential / parallel  # speed-up of two points at once, out of 2
+    cost = float(table.query("N == 800 and ranks == 1")["particle_step_s"].iloc[0])
+    points = 40 * 5 * 3
+    steps = 30 * 200_000
+    serial_s = points * 800 * steps * cost
+    projections = [{"where": "this machine (2 cores, fan-out)",
+                    "hours": serial_s / fan_out / 3600}]
+    projections += [{"where": f"cluster, {m} nodes × 32 cores", "hours":
+                     serial_s / (m * 32) / 3600 * 1.1} for m in (1, 4, 16)]
+    lines = ["# Scaling", "",
+             "| N | ranks | steps/s | s per particle-step |", "| --- | --- | --- | --- |"]
+    lines += [f"| {r['N']} | {r['ranks']} | {r['steps_per_s']:.0f} | "
+              f"{r['particle_step_s']:.3g} |" for _, r in table.iterrows()]
+    lines += ["", f"Two independent 800-disk points: {sequential:.1f} s one after the other, "
+              f"{parallel:.1f} s at once: fan-out speed-up {fan_out:.2f} of 2.", "",
+              f"Projected dense phase diagram ({points} points × {steps:.0e} steps × 800 "
+              f"disks = {serial_s / 3600:.0f} core-hours at {cost:.3g} s per particle-step):",
+              "", "| where | wall time (h) |", "| --- | --- |"]
+    lines += [f"| {p['where']} | {p['hours']:.1f} |" for p in projections]
+    lines += ["", "Cluster rows assume one point per core and 10 % scheduling overhead."]
+    figure(table)
+    write_results("scaling", table, "\n".join(lines),
+                  {"sequential_s": sequential, "parallel_s": parallel, "fan_out": fan_out,
+                   "projections": projections})
+    print("\n".join(lines))
+
+
+def figure(table: pd.DataFrame) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4))
+    for ranks, d in table.groupby("ranks"):
+        ax.loglog(d["N"], d["particle_step_s"] * 1e9, "o-", label=f"{ranks} rank(s)")
+    ax.set_xlabel("disks N")
+    ax.set_ylabel("core-ns per particle-step")
+    ax.set_xticks(np.array([800, 3200, 12800]), ["800", "3200", "12800"])
+    ax.legend(frameon=False)
+    ax.set_title("Engine cost per particle-step")
+    fig.savefig(RESULTS / "scaling.png", dpi=150, bbox_inches="tight")
+    plt.close(fig)
+
+
+if __name__ == "__main__":
+    main()
