@@ -48,7 +48,7 @@ def throughput(work: Path) -> list[dict]:
     base = {"W": 16.0, "N": 800, "Gamma": [3.0], "f": [10.0]}
     variants = {
         "production": {},
-        "no outputs": {"series_every": STEPS + 1, "dumps_per_period": 1},
+        "no outputs": {"series_interval": 1.0, "dumps_per_period": 1},
         "dense dumps": {"dumps_per_period": 2000},
     }
     cfg0 = scene_config(base, relax={"steps": 400_000})

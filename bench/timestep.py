@@ -69,7 +69,7 @@ def single_disk(dt: float, work: Path) -> dict[str, float]:
         return collision_intervals(s["t"], s["p"], weight, gamma, 0.1, transient=0.5)
 
     iv = intervals(4.5)[-10:]
-    out["long_flight"] = float(iv.max())
+    out["long_flight"] = float(iv.max()) if iv.size else float("nan")
     doubled = [g for g in SCAN_GAMMAS if bb.alternation(intervals(g)[-10:]) > 1e-2]
     out["doubling_gamma"] = float(min(doubled)) if doubled else float("nan")
     return out
