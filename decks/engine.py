@@ -72,7 +72,7 @@ def mark_incomplete(products: list[Path]) -> None:
 
 def run_engine(
     deck: Path, log: Path, expected_atoms: int, products: list[Path], ranks: int = 1,
-    engine: str = "lammps",
+    engine: str = "lammps", keep: bool = False,
 ) -> EngineRun:
     """Run ``engine`` on ``deck`` in the deck's directory, writing the engine log to ``log``.
 
@@ -83,13 +83,15 @@ def run_engine(
     EngineError
         On a non-zero exit, an ERROR line (blow-up guard, lost atoms, bad input), a run that
         did not finish, or a final atom count other than ``expected_atoms``. ``products``
-        are then renamed to ``*.incomplete``.
+        are then renamed to ``*.incomplete``. They are removed before the run unless
+        ``keep`` (a resumed run appends to them).
     """
     workdir = deck.parent
     log = log.resolve()
     stdout = log.with_name(log.name + ".stdout")
     for path in products:
-        path.unlink(missing_ok=True)
+        if not keep:  # a resumed run appends to its products
+            path.unlink(missing_ok=True)
         path.with_name(path.name + ".incomplete").unlink(missing_ok=True)
     cmd = [*engine_command(engine, ranks), "-in", deck.name, "-log", str(log), "-screen", "none"]
     if engine == "lammps":

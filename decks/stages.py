@@ -135,46 +135,104 @@ def check_series(series: np.ndarray, params: dict[str, Any], log: Path) -> None:
         )
 
 
+def _checkpoint(workdir: Path, params: dict[str, Any]) -> tuple[int, Path] | None:
+    """The newest checkpoint left by an interrupted run of these same ``params``."""
+    meta = workdir / "checkpoint.json"
+    if not meta.exists() or read_json(meta) != params:
+        return None
+    found = sorted((int(p.suffix[1:]), p) for p in workdir.glob("checkpoint.[0-9]*"))
+    return found[-1] if found else None
+
+
+def _truncate_outputs(series: Path, dump: Path, step: int) -> None:
+    """Drop the partial outputs' rows and frames from ``step`` on (the resumed run writes
+    them again), so that every step appears once."""
+    from analysis.readers import iter_tables  # the analysis owns dump parsing
+
+    kept = [ln for ln in series.read_text().splitlines(keepends=True)
+            if ln.startswith("#") or int(ln.split()[0]) < step]
+    series.write_text("".join(kept))
+    tmp = dump.with_name(dump.name + ".tmp")
+    with gzip.open(tmp, "wt", compresslevel=6) as out:
+        for frame_step, box, names, table in iter_tables(dump):
+            if frame_step >= step:
+                break
+            out.write(f"ITEM: TIMESTEP\n{frame_step}\nITEM: NUMBER OF ATOMS\n{len(table)}\n"
+                      f"ITEM: BOX BOUNDS pp fm pp\n{box[0]:.16e} {box[1]:.16e}\n"
+                      f"{box[2]:.16e} {box[3]:.16e}\n-5e-01 5e-01\n"
+                      f"ITEM: ATOMS {' '.join(names)}\n")
+            np.savetxt(out, table, fmt=["%d", *["%.8g"] * (len(names) - 1)])
+    tmp.replace(dump)
+
+
 def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, Any]:
     """Vibrate the relaxed pile at one (Γ, f) and write series, dumps and summary.
 
     Files in ``workdir``: ``vibrate.lmp`` (the deck), ``params.json`` (resolved parameters),
     ``log.lammps``, ``series.txt``, ``dump.lammpstrj.gz`` and, last, ``summary.json``.
+    While the engine runs, series and dumps are written under ``*.part`` names and only
+    renamed once the run has succeeded, so a killed run never leaves them looking
+    complete. With ``vibrate.checkpoint_periods`` the engine also writes restarts; a run
+    killed and started again resumes from the newest one.
     """
     workdir.mkdir(parents=True, exist_ok=True)
     (workdir / "summary.json").unlink(missing_ok=True)
     write_json(workdir / "params.json", params)
     engine = params["engine"]["name"]
     series_file, dump_file = workdir / "series.txt", workdir / "dump.lammpstrj.gz"
+    series_part = workdir / "series.part"
     # LIGGGHTS writes plain text dumps; they are compressed once the run has succeeded
-    engine_dump = dump_file if engine == "lammps" else workdir / "dump.lammpstrj"
+    dump_part = workdir / ("dump.part.gz" if engine == "lammps" else "dump.part")
+    resume = _checkpoint(workdir, params) if params.get("checkpoint_every") else None
+    if resume and series_part.exists() and dump_part.exists():
+        _truncate_outputs(series_part, dump_part, resume[0])
+        restart = resume[1]
+        log_prev = workdir / "log.lammps"
+        if log_prev.exists():
+            log_prev.replace(workdir / f"log.lammps.before{resume[0]}")
+    else:
+        resume = None
+        for old in workdir.glob("checkpoint.*"):
+            old.unlink()
+        for old in (series_part, dump_part):
+            old.unlink(missing_ok=True)
+        if params.get("checkpoint_every"):
+            write_json(workdir / "checkpoint.json", params)
     deck = (workdir / "vibrate").with_suffix(DECKS[engine]["suffix"])
     deck.write_text(render(DECKS[engine]["vibrate"], {
         **_deck_context(params),
         "restart_file": str(Path(restart).resolve()),
-        "series_file": series_file.name,
-        "dump_file": engine_dump.name,
+        "series_file": series_part.name,
+        "dump_file": dump_part.name,
         "thermo_every": params["steps_per_period"],
+        "resume": resume[0] if resume else 0,
     }))
     log = workdir / "log.lammps"
-    products = [series_file, engine_dump]
-    dump_file.unlink(missing_ok=True)
+    for final in (series_file, dump_file):
+        final.unlink(missing_ok=True)
     start = time.perf_counter()
-    run = run_engine(deck, log, params["N"], products, params["engine"]["mpi_ranks"], engine)
-    series = np.loadtxt(series_file, comments="#", ndmin=2)
+    run = run_engine(deck, log, params["N"], [series_part, dump_part],
+                     params["engine"]["mpi_ranks"], engine, keep=resume is not None)
+    series = np.loadtxt(series_part, comments="#", ndmin=2)
     try:
         check_series(series, params, log)
     except EngineError:
-        mark_incomplete(products)
+        mark_incomplete([series_part, dump_part])
         raise
-    if engine_dump != dump_file:
-        _gzip(engine_dump, dump_file)
+    if engine == "lammps":
+        dump_part.replace(dump_file)
+    else:
+        _gzip(dump_part, dump_file)
+    series_part.replace(series_file)
+    for done in (*workdir.glob("checkpoint.*"),):
+        done.unlink()
     products = [series_file, dump_file]
     summary = {
         "system": params["system"], "seed": params["seed"],
         "Gamma": params["Gamma"], "f": params["f"], "amplitude": params["amplitude"],
-        "phase_convention": params["phase_convention"],
+        "phase_convention": params["phase_convention"], "frame": params["engine"]["frame"],
         "engine": run.version, "atoms": run.atoms, "steps": run.steps,
+        "resumed_from_step": resume[0] if resume else None,
         "steps_per_s": run.steps_per_s, "engine_wall_s": run.wall_s,
         "wall_s": time.perf_counter() - start,
         "series_rows": int(len(series)),

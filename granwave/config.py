@@ -129,11 +129,12 @@ def timestep_for_accuracy(accuracy: float, front: Path = FRONT_PATH) -> tuple[fl
     return max(ok)
 
 
-def engine_frame(engine: dict[str, Any]) -> str:
-    """The resolved frame ("lab" or "plate") of an ``engine`` config section."""
+def engine_frame(engine: dict[str, Any], checkpointed: bool = False) -> str:
+    """The resolved frame ("lab" or "plate") of an ``engine`` config section: auto is the
+    plate frame for LIGGGHTS and for checkpointed runs, else the lab frame."""
     if engine["frame"] != "auto":
         return engine["frame"]
-    return "plate" if engine["name"] == "liggghts" else "lab"
+    return "plate" if engine["name"] == "liggghts" or checkpointed else "lab"
 
 
 def shortest_contact(cfg: dict[str, Any]) -> float:
@@ -196,6 +197,14 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
     if eng["name"] == "liggghts" and eng["frame"] == "lab":
         problems.append("config key 'engine.frame' = 'lab' is impossible with liggghts: its "
                         "primitive walls cannot move (use plate or auto)")
+    if cfg["vibrate"]["checkpoint_periods"] > 0:
+        if eng["name"] != "lammps":
+            problems.append(f"config key 'vibrate.checkpoint_periods' = "
+                            f"{cfg['vibrate']['checkpoint_periods']!r}: checkpoints need the "
+                            "lammps engine")
+        elif eng["frame"] == "lab":
+            problems.append("config key 'engine.frame' = 'lab' cannot be checkpointed: a "
+                            "restarted wiggle restarts its phase (use plate or auto)")
     if eng["name"] == "liggghts" and eng["mpi_ranks"] != 1:
         problems.append(f"config key 'engine.mpi_ranks' = {eng['mpi_ranks']!r}: the liggghts "
                         "engine runs on one rank")
@@ -309,7 +318,8 @@ def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
         "timestep": float(cfg["timestep"]),
         "accuracy": cfg["accuracy"],
         "relax": dict(cfg["relax"]),
-        "engine": {**cfg["engine"], "frame": engine_frame(cfg["engine"])},
+        "engine": {**cfg["engine"], "frame": engine_frame(
+            cfg["engine"], cfg["vibrate"]["checkpoint_periods"] > 0)},
         "guards": dict(cfg["guards"]),
     }
 
@@ -331,6 +341,7 @@ def vibrate_params(cfg: dict[str, Any], point: Point) -> dict[str, Any]:
             "steps": round(vib["periods"] * steps_per_period),
             "series_every": int(vib["series_every"]),
             "dump_every": max(1, steps_per_period // vib["dumps_per_period"]),
+            "checkpoint_every": round(vib["checkpoint_periods"] * steps_per_period),
             "vibrate": dict(vib),
         }
     )

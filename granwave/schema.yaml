@@ -126,6 +126,16 @@ properties:
         type: integer
         minimum: 1
         default: 40
+      checkpoint_periods:
+        description: >
+          Write an engine restart every this many periods (0: never). A killed run started
+          again (snakemake --rerun-incomplete) resumes from the last one. LAMMPS only;
+          checkpointed runs use the plate frame (engine.frame auto), whose oscillating
+          gravity follows the restored simulation time, where a wiggling wall would restart
+          its phase.
+        type: number
+        minimum: 0
+        default: 0
   engine:
     type: object
     additionalProperties: false

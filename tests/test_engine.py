@@ -98,7 +98,7 @@ def test_blow_up_fails_loudly_and_leaves_nothing_complete(relaxed, tmp_path):
     assert "Fix halt" in str(err.value) or "halt" in str(err.value).lower()
     assert not (tmp_path / "summary.json").exists()
     assert not (tmp_path / "series.txt").exists()
-    assert (tmp_path / "series.txt.incomplete").exists()
+    assert (tmp_path / "series.part.incomplete").exists()
 
 
 def test_bad_restart_fails_loudly(tiny_cfg, tmp_path):

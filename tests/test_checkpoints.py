@@ -1,0 +1,89 @@
+"""A vibrated run killed mid-way resumes from its last checkpoint (real engine, real kill)."""
+
+from __future__ import annotations
+
+import gzip
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+from analysis.readers import iter_frames, read_series
+from decks import stages
+from granwave.config import ConfigError, Point, load_config, vibrate_params
+from tests.conftest import ROOT, tiny_config
+
+RUNNER = """
+import json, sys
+from pathlib import Path
+from decks import stages
+params = json.loads(Path(sys.argv[1]).read_text())
+stages.vibrate(params, Path(sys.argv[2]), Path(sys.argv[3]))
+"""
+
+
+def _params(periods=4.0):
+    cfg = load_config(tiny_config(vibrate={"periods": periods, "checkpoint_periods": 0.5}))
+    return vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0))
+
+
+def test_checkpointing_config():
+    params = _params()
+    assert params["checkpoint_every"] == 100_000
+    assert params["engine"]["frame"] == "plate"  # auto: a restarted wiggle restarts its phase
+    with pytest.raises(ConfigError, match="cannot be checkpointed"):
+        load_config(tiny_config(vibrate={"checkpoint_periods": 1}, engine={"frame": "lab"}))
+    with pytest.raises(ConfigError, match="checkpoints need the lammps engine"):
+        load_config(tiny_config(vibrate={"checkpoint_periods": 1},
+                                engine={"name": "liggghts"}))
+
+
+def test_killed_run_resumes_from_its_last_checkpoint(relaxed, tmp_path):
+    params = _params()
+    run = tmp_path / "run"
+    (tmp_path / "params.json").write_text(json.dumps(params))
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-c", RUNNER, str(tmp_path / "params.json"),
+                             str(relaxed), str(run)], env=env, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not any(
+            int(p.suffix[1:]) >= 300_000 for p in run.glob("checkpoint.[0-9]*")):
+        assert proc.poll() is None, "the run ended before it could be killed"
+        time.sleep(0.05)
+    os.killpg(proc.pid, signal.SIGKILL)  # the stage and its engine, mid-run
+    proc.wait()
+    # nothing looks complete
+    for name in ("series.txt", "dump.lammpstrj.gz", "summary.json"):
+        assert not (run / name).exists(), name
+    last = max(int(p.suffix[1:]) for p in run.glob("checkpoint.[0-9]*"))
+    assert (run / "series.part").exists()
+
+    summary = stages.vibrate(params, relaxed, run)  # what --rerun-incomplete does
+    assert summary["complete"] and summary["resumed_from_step"] == last
+    assert summary["steps"] == params["steps"] - last
+    assert "resumed from a checkpoint" in (run / "vibrate.lmp").read_text()
+    assert not list(run.glob("checkpoint.*[0-9]"))  # cleaned up once complete
+
+    s = read_series(run / "series.txt")
+    every = params["series_every"]
+    np.testing.assert_array_equal(s["step"], np.arange(0, params["steps"] + 1, every))
+    frames = [f.step for f in iter_frames(run / "dump.lammpstrj.gz")]
+    assert frames == list(range(0, params["steps"] + 1, params["dump_every"]))
+
+    # the same run without interruption: identical up to the checkpoint
+    ref = tmp_path / "ref"
+    stages.vibrate(params, relaxed, ref)
+    r = read_series(ref / "series.txt")
+    before = s["step"] <= last
+    for name in ("com_y", "p", "U"):
+        np.testing.assert_array_equal(s[name][before], r[name][before])
+    # after it, the restart reproduces the trajectory to the precision of the restart
+    # file (exact doubles) up to neighbour-list timing; the mean speed agrees to 30 %
+    assert s["U"][~before].mean() == pytest.approx(r["U"][~before].mean(), rel=0.3)
+    with gzip.open(run / "dump.lammpstrj.gz", "rt") as fh:
+        assert fh.read().count("ITEM: TIMESTEP") == len(frames)
