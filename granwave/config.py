@@ -339,7 +339,7 @@ def vibrate_params(cfg: dict[str, Any], point: Point) -> dict[str, Any]:
             "phase_convention": physics.PLATE_PHASE_CONVENTION,
             "steps_per_period": steps_per_period,
             "steps": round(vib["periods"] * steps_per_period),
-            "series_every": int(vib["series_every"]),
+            "series_every": max(1, round(vib["series_interval"] / params["timestep"])),
             "dump_every": max(1, steps_per_period // vib["dumps_per_period"]),
             "checkpoint_every": round(vib["checkpoint_periods"] * steps_per_period),
             "vibrate": dict(vib),

@@ -114,13 +114,15 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 30
-      series_every:
+      series_interval:
         description: >
-          Steps between rows of the in-engine time series (U, p, plate, centre of mass).
-          The default 100 steps (5e-5 s) resolves a 600-step contact in 6 samples.
-        type: integer
-        minimum: 1
-        default: 100
+          Time (s) between rows of the in-engine time series (U, p, plate, centre of
+          mass), whatever the timestep: the default 5e-5 s (100 paper steps) resolves a
+          mean disk–disk contact (3.1e-4 s) in 6 samples and a disk–plate impact (5e-4 s)
+          in 10.
+        type: number
+        exclusiveMinimum: 0
+        default: 5.0e-5
       dumps_per_period:
         description: Per-atom snapshots per vibration period (fields, U_a, waves).
         type: integer
