@@ -110,13 +110,29 @@ def bounce(gamma: float, e: float, phi_start: float = 0.0) -> Iterator[Impact]:
             w = 0.0  # completely inelastic: leaves at once where the plate outruns g
 
 
-def landings(gamma: float, e: float, n: int, min_speed: float = 0.25) -> np.ndarray:
-    """Phases (rad) of the first ``n`` landings: impacts faster than ``min_speed`` × Γ
-    relative to the plate (a quarter of its peak speed), so the rebound hops and the
-    chattering that follow a landing are not counted; the MD analysis counts force peaks
-    above (1 + Γ) M g in the same spirit."""
-    return np.fromiter((i.phase for i in bounce(gamma, e) if i.speed > min_speed * gamma),
-                       float, count=n)
+def landings(gamma: float, e: float, n: int, min_flight: float = 0.4 * math.pi,
+             max_impacts: int = 1_000_000) -> np.ndarray:
+    """Phases (rad) of the first ``n`` landings: impacts that end a flight longer than
+    ``min_flight`` (a fifth of a period), so the rebound hops and the chattering that
+    follow a landing are not counted. The MD analysis likewise counts force peaks at
+    least a fifth of a period apart (analysis.events.collision_intervals).
+
+    Raises
+    ------
+    RuntimeError
+        If ``max_impacts`` impacts bring fewer than ``n`` landings.
+    """
+    out = np.empty(n)
+    found = 0
+    for count, impact in enumerate(bounce(gamma, e)):
+        if impact.flight > min_flight:
+            out[found] = impact.phase
+            found += 1
+            if found == n:
+                return out
+        if count >= max_impacts:
+            break
+    raise RuntimeError(f"only {found} of {n} landings in {max_impacts} impacts (Γ = {gamma})")
 
 
 def landing_intervals(
