@@ -55,7 +55,8 @@ def test_vibrate_deck_renders_the_physics():
     cfg = load_config(tiny_config())
     params = vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0))
     deck = render("vibrate.lmp.j2", {**_deck_context(params), "restart_file": "r",
-                                     "series_file": "s", "dump_file": "d", "thermo_every": 10})
+                                     "series_file": "s", "dump_file": "d", "thermo_every": 10,
+                                     "resume": 0})
     assert "{{" not in deck and "{%" not in deck
     assert f"wiggle y {params['amplitude']} 0.1" in deck
     assert "damping mass_velocity" in deck and "tangential linear_history" in deck
