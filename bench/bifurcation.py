@@ -46,15 +46,21 @@ def exact_rows() -> list[dict]:
     return rows
 
 
+def _folder(root: Path, name: str) -> Path:
+    """A scene's working folder (no spaces: engine input files split on them)."""
+    return root / name.replace(" ", "_")
+
+
 def md_scene(name: str, system: dict, gamma: float, periods: float, root: Path) -> list[dict]:
     cfg = scene_config({**system, "Gamma": MD_GAMMAS, "f": [10.0]},
                        particles={"radius_std": 0.0} if system["N"] == 1 else {},
                        relax={"steps": 400_000}, vibrate={"periods": periods})
-    restart = relaxed_pile(cfg, root / name)
-    run = root / name / f"G{gamma:g}"
+    work = _folder(root, name)
+    restart = relaxed_pile(cfg, work)
+    run = work / f"G{gamma:g}"
     vibrate_point(cfg, restart, gamma, 10.0, run)
     s = read_series(run / "series.txt")
-    diameters = np.loadtxt(root / name / "pack.data", skiprows=11, ndmin=2)[:, 2]
+    diameters = np.loadtxt(work / "pack.data", skiprows=11, ndmin=2)[:, 2]
     weight = float(physics.disk_mass(diameters / 2, 5.0).sum()) * 981.0
     iv = collision_intervals(s["t"], s["p"], weight, gamma, 0.1, transient=0.2 * periods * 0.1)
     return [{"model": name, "Gamma": gamma, "interval": v} for v in iv[-SHOWN:]]
@@ -101,7 +107,7 @@ def main() -> None:
         for name, system, _ in scenes:  # relax once per scene, serially
             relaxed_pile(scene_config({**system, "Gamma": MD_GAMMAS, "f": [10.0]},
                                       particles={"radius_std": 0.0} if system["N"] == 1 else {},
-                                      relax={"steps": 400_000}), root / name)
+                                      relax={"steps": 400_000}), _folder(root, name))
         md_start = time.perf_counter()
         with ProcessPoolExecutor(2) as pool:
             jobs = [pool.submit(md_scene, name, system, g, periods, root)
