@@ -92,7 +92,7 @@ def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
     t_a = np.arange(length) * dt_series
     tau = half_life(t_a, u_a)
     tau_each = np.array([half_life(t_a, seg) for seg in segments])
-    _, tau_err = _mean_err(tau_each)
+    _, tau_err = _mean_err(tau_each) if np.isfinite(tau) else (tau, tau)
     pd.DataFrame({
         "t_over_T": t_a / period, "U_a": u_a,
         "U_a_std": segments.std(axis=0) if len(segments) else np.nan,
