@@ -169,3 +169,14 @@ def test_slurm_profile_gives_every_engine_job_its_resources(tmp_path):
     assert seen == {"relax": 2, "vibrate": len(points(cfg))}
     # the main points need more than the minimum: 800 disks × 6e6 steps × 8e-8 s × 3
     assert runtime_minutes(cfg, "main", 6_000_000) == 20
+
+
+def test_seeds_give_independent_piles_per_point(tmp_path):
+    cfg = yaml.safe_load((ROOT / "config" / "quick.yaml").read_text())
+    cfg["seeds"] = [1, 2, 3]
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    jobs = planned_jobs(tmp_path)
+    # one pile per (system, seed), every point on every pile, one ensemble over them
+    assert jobs["pack"] == jobs["relax"] == 2 * 3
+    assert jobs["vibrate"] == jobs["analyse"] == 3 * 3
+    assert jobs["aggregate"] == 1
