@@ -14,7 +14,7 @@ Choices (documented once, here):
   horizontal flow outlives the flight), τ is censored: NaN, with ``tau_censored`` true
   and ``tau_lower_bound_over_T`` the window.
 - c(t) and the stroboscopic profiles skip the first ``transient_periods``. The strobe
-  samples the snapshots at whole periods, where the plate is at its lowest (y = 0).
+  samples the snapshot nearest each whole period, where the plate is at its lowest.
 """
 
 from __future__ import annotations
@@ -50,6 +50,17 @@ def _mean_err(values: np.ndarray) -> tuple[float, float]:
         return float("nan"), float("nan")
     err = float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else float("nan")
     return float(v.mean()), err
+
+
+def is_strobe(step: int, steps_per_period: int, dump_every: int) -> bool:
+    """Whether the snapshot at ``step`` is the one nearest a whole period (the strobe).
+
+    Exactly one snapshot per period qualifies even when ``dump_every`` does not divide the
+    period; its phase is then off by at most half a snapshot interval.
+    """
+    phase = step % steps_per_period
+    half = dump_every / 2.0
+    return phase < half or steps_per_period - phase <= half
 
 
 def _snapshot_targets(steps: np.ndarray, dump_every: int, chosen: list[ev.Collision]):
@@ -118,7 +129,7 @@ def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
             snap_fields[fr.step] = fields
         if fr.step >= transient_step:
             acf.add(fr.vx / v0)
-            if fr.step % spp == 0:
+            if is_strobe(fr.step, spp, dump_every):
                 strobe.append(fields["h"])
     np.savez_compressed(
         run_dir / "fields.npz", t_over_T=np.array(steps) / spp,

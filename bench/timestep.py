@@ -12,7 +12,8 @@ through the plate) are recorded as unstable. Writes results/timestep.csv (all nu
 results/timestep_front.csv (dt, wall time, max relative error: what ``accuracy`` in the
 config reads), results/timestep_front.png and results/timestep.md.
 
-    .venv/bin/python bench/timestep.py            # about 20 minutes on one core
+    .venv/bin/python bench/timestep.py               # about 10 minutes on one core
+    .venv/bin/python bench/timestep.py --reanalyse   # the front again from timestep.csv
 """
 
 from __future__ import annotations
@@ -118,7 +119,20 @@ def measure(dt: float, root: Path, restart: Path) -> dict[str, object]:
     return row
 
 
+#: Deterministic observables: their error against the reference is the front's error.
+DETERMINISTIC = ("e_pp", "e_pw", "long_flight", "doubling_gamma")
+
+
 def relative_errors(table: pd.DataFrame) -> pd.DataFrame:
+    """Errors against the dt = 5e-7 s row.
+
+    The front's ``max_rel_err`` is the largest error of the deterministic observables
+    (restitution, the single disk's flight and period doubling). The main system is
+    chaotic: its peak U and τ differ between any two runs by their spread over
+    collisions, so they are checked against that noise floor instead
+    (``main_within_noise``: every error at most twice the reference's relative standard
+    error over collisions).
+    """
     ref = table.iloc[0]
     m = float(physics.disk_mass(0.1, 5.0))
     exact = {"e_pp": physics.restitution(1e7, 1e4, m / 2), "e_pw": physics.restitution(
@@ -126,21 +140,21 @@ def relative_errors(table: pd.DataFrame) -> pd.DataFrame:
     err = pd.DataFrame({"dt": table["dt"]})
     for key, value in exact.items():
         err[f"err_{key}_exact"] = (table[key] - value).abs() / value
-    keys = ["e_pp", "e_pw", "long_flight", "doubling_gamma"]
-    keys += [f"{q}_G{g:g}" for g in MAIN_GAMMAS for q in ("peak_U", "tau")]
-    for key in keys:
+    for key in DETERMINISTIC:
         err[f"err_{key}"] = (table[key] - ref[key]).abs() / abs(ref[key])
-    waves = [f"wave_G{g:g}" for g in MAIN_GAMMAS]
-    err["waves_match"] = (table[waves] == ref[waves]).all(axis=1)
-    stable = table[["collisions_ok", "single_ok", "main_ok"]].all(axis=1)
-    cols = [c for c in err.columns if c.startswith("err_") and not c.endswith("_exact")]
-    err["max_rel_err"] = err[cols].max(axis=1)
-    err.loc[~stable | ~err["waves_match"], "max_rel_err"] = math.inf
-    err["stable"] = stable
-    # noise floor of the chaotic main-system observables: the reference's standard error
+    within = pd.Series(True, index=table.index)
     for g in MAIN_GAMMAS:
-        err[f"noise_peak_U_G{g:g}"] = ref[f"peak_U_err_G{g:g}"] / ref[f"peak_U_G{g:g}"]
-        err[f"noise_tau_G{g:g}"] = ref[f"tau_err_G{g:g}"] / ref[f"tau_G{g:g}"]
+        for q, e in (("peak_U", "peak_U_err"), ("tau", "tau_err")):
+            key = f"{q}_G{g:g}"
+            err[f"err_{key}"] = (table[key] - ref[key]).abs() / abs(ref[key])
+            err[f"noise_{key}"] = ref[f"{e}_G{g:g}"] / abs(ref[key])
+            ok = (err[f"err_{key}"] <= 2 * err[f"noise_{key}"]) | err[f"noise_{key}"].isna()
+            within &= ok | table[key].isna() & np.isnan(ref[key])
+    err["main_within_noise"] = within
+    stable = table[["collisions_ok", "single_ok", "main_ok"]].all(axis=1)
+    err["max_rel_err"] = err[[f"err_{k}" for k in DETERMINISTIC]].max(axis=1)
+    err.loc[~stable, "max_rel_err"] = math.inf
+    err["stable"] = stable
     return err
 
 
@@ -164,27 +178,37 @@ def figure(front: pd.DataFrame) -> None:
 
 
 def main() -> None:
-    with tempfile.TemporaryDirectory() as tmp:
-        restart = relaxed_pile(main_config(DTS[0]), Path(tmp) / "pile")
-        table = pd.DataFrame([measure(dt, Path(tmp), restart) for dt in DTS])
+    if "--reanalyse" in sys.argv:  # rebuild the front from the measured raw columns
+        saved = pd.read_csv(RESULTS / "timestep.csv")
+        table = saved[[c for c in saved.columns
+                       if not c.startswith(("err_", "noise_")) and c not in (
+                           "max_rel_err", "stable", "main_within_noise", "waves_match")]]
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            restart = relaxed_pile(main_config(DTS[0]), Path(tmp) / "pile")
+            table = pd.DataFrame([measure(dt, Path(tmp), restart) for dt in DTS])
     err = relative_errors(table)
     full = table.merge(err, on="dt")
-    front = full[["dt", "steps_per_mean_contact", "wall_per_period_s", "stable", "waves_match",
-                  "max_rel_err"]].copy()
+    front = full[["dt", "steps_per_mean_contact", "wall_per_period_s", "stable",
+                  "main_within_noise", "max_rel_err", "err_e_pw_exact"]].copy()
     front["speedup"] = front["wall_per_period_s"].iloc[0] / front["wall_per_period_s"]
     front.to_csv(RESULTS / "timestep_front.csv", index=False)
     figure(front)
     lines = ["# Timestep: speed against error", "",
-             "Errors are relative to the same measurement at dt = 5e-7 s (the paper's).",
-             "The main-system errors have a noise floor (chaotic dynamics): see the",
-             "noise_* columns of timestep.csv.", "",
+             "max rel. error: the largest relative error of e_pp, e_pw, the single disk's",
+             "long flight (Γ = 4.5) and its first period-doubling Γ (grid 0.025) against the",
+             "same measurement at dt = 5e-7 s (the paper's). The main system (400 disks,",
+             "12 periods, Γ = 2, 3, 4) is chaotic: its peak U and τ are checked against",
+             "their noise floor instead (within noise: every error ≤ 2 × the reference's",
+             "relative standard error over collisions). Wall time: 400 disks, one core.", "",
              "| dt (s) | steps / mean contact | wall / period (s) | speed-up | max rel. error |"
-             " stable | waves match |",
-             "| --- | --- | --- | --- | --- | --- | --- |"]
+             " e_pw error vs closed form | main within noise | stable |",
+             "| --- | --- | --- | --- | --- | --- | --- | --- |"]
     for _, r in front.iterrows():
         lines.append(f"| {r['dt']:g} | {r['steps_per_mean_contact']:.0f} | "
                      f"{r['wall_per_period_s']:.2f} | {r['speedup']:.1f} | "
-                     f"{r['max_rel_err']:.3g} | {r['stable']} | {r['waves_match']} |")
+                     f"{r['max_rel_err']:.3g} | {r['err_e_pw_exact']:.3g} | "
+                     f"{r['main_within_noise']} | {r['stable']} |")
     write_results("timestep", full, "\n".join(lines))
     print("\n".join(lines))
 

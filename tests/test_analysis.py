@@ -173,3 +173,14 @@ def test_ensemble_over_seeds():
     assert e["tau_over_T_sem"] == pytest.approx(0.1 / np.sqrt(3))
     assert e["peak_U_std"] == pytest.approx(0.0)
     assert e["wave_states"] == "f/2/none"
+
+
+@pytest.mark.parametrize(("spp", "every"), [(200_000, 5000), (12_500, 312), (1000, 7)])
+def test_strobe_takes_one_snapshot_per_period(spp, every):
+    from analysis.pipeline import is_strobe
+
+    steps = np.arange(0, 30 * spp, every)
+    chosen = steps[[is_strobe(int(s), spp, every) for s in steps]]
+    assert len(chosen) == 30 or (len(chosen) == 29 and chosen[-1] > 28 * spp)
+    off = np.minimum(chosen % spp, spp - chosen % spp)
+    assert off.max() <= every / 2
