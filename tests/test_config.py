@@ -73,7 +73,6 @@ BAD = [
     ("timestep", 2e-5, ["timestep", "2e-05", "steps", "min_steps_per_contact"]),
     ("contact.gamma_n", 1e6, ["contact.gamma_n", "overdamped"]),
     ("accuracy", -0.1, ["accuracy", "-0.1"]),
-    ("accuracy", 1e-12, ["accuracy", "1e-12"]),
     ("engine.name", "gromacs", ["engine.name", "'gromacs'"]),
     ("engine.mpi_ranks", 0, ["engine.mpi_ranks", "0"]),
     ("engine.frame", "moon", ["engine.frame", "'moon'"]),
@@ -152,3 +151,10 @@ def test_liggghts_needs_the_plate_frame_and_one_rank():
     cfg = load_config(_with("engine", {"name": "liggghts"}))
     assert relax_params(cfg, "tiny", 1)["engine"]["frame"] == "plate"
     assert relax_params(load_config(tiny_config()), "tiny", 1)["engine"]["frame"] == "lab"
+
+
+def test_accuracy_setting_uses_the_committed_front():
+    # bench/results/timestep_front.csv: 2 % is met up to dt = 2e-6 (3.3× the paper's speed)
+    cfg = load_config(_with("accuracy", 0.02))
+    assert cfg["timestep"] == 2e-6
+    assert relax_params(cfg, "tiny", 1)["accuracy"] == 0.02
