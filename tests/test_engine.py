@@ -12,8 +12,8 @@ from analysis.readers import read_series
 from decks import stages
 from decks.engine import EngineError
 from granwave import physics
-from granwave.config import Point, load_config, vibrate_params
-from tests.conftest import tiny_config
+from granwave.config import Point, load_config, relax_params, vibrate_params
+from tests.conftest import ENGINES, tiny_config
 
 
 def _thermo(log: Path) -> np.ndarray:
@@ -123,3 +123,18 @@ def test_sunk_disk_and_blow_up_are_detected(tiny_cfg):
     series[1, 3] = np.nan
     with pytest.raises(EngineError, match="non-finite"):
         stages.check_series(series, params, "log")
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_paths_with_spaces(tmp_path, engine):
+    cfg = load_config(tiny_config(engine={"name": engine}, relax={"steps": 20000},
+                                  vibrate={"periods": 0.1}))
+    d = tmp_path / "my runs" / "pile one"
+    d.mkdir(parents=True)
+    params = relax_params(cfg, "tiny", 1)
+    stages.pack(params, d / "pack.data", d / "pack.json")
+    stages.relax(params, d / "pack.data", d / "relax")
+    run = tmp_path / "my runs" / "G 3"
+    stages.vibrate(vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0)),
+                   d / "relax" / "relax.restart", run)
+    assert json.loads((run / "summary.json").read_text())["complete"]
