@@ -13,6 +13,7 @@ Writes results/scaling.{csv,json,md} and scaling.png.
 
 from __future__ import annotations
 
+import math
 import sys
 import tempfile
 import time
@@ -72,11 +73,12 @@ def main() -> None:
     serial_s = points * 800 * steps * cost
     projections = [{"where": "this machine (2 cores, fan-out)",
                     "hours": serial_s / fan_out / 3600}]
-    projections += [{"where": f"cluster, {m} nodes × 32 cores", "hours":
-                     serial_s / (m * 32) / 3600 * 1.1} for m in (1, 4, 16)]
+    point_s = 800 * steps * cost
+    projections += [{"where": f"cluster, {m} node{'s' if m > 1 else ''} × 32 cores", "hours":
+                     math.ceil(points / (32 * m)) * point_s * 1.1 / 3600} for m in (1, 4, 16)]
     lines = ["# Scaling", "",
              "| N | ranks | steps/s | s per particle-step |", "| --- | --- | --- | --- |"]
-    lines += [f"| {r['N']} | {r['ranks']} | {r['steps_per_s']:.0f} | "
+    lines += [f"| {int(r['N'])} | {int(r['ranks'])} | {r['steps_per_s']:.0f} | "
               f"{r['particle_step_s']:.3g} |" for _, r in table.iterrows()]
     lines += ["", f"Two independent 800-disk points: {sequential:.1f} s one after the other, "
               f"{parallel:.1f} s at once: fan-out speed-up {fan_out:.2f} of 2.", "",
@@ -84,7 +86,9 @@ def main() -> None:
               f"disks = {serial_s / 3600:.0f} core-hours at {cost:.3g} s per particle-step):",
               "", "| where | wall time (h) |", "| --- | --- |"]
     lines += [f"| {p['where']} | {p['hours']:.1f} |" for p in projections]
-    lines += ["", "Cluster rows assume one point per core and 10 % scheduling overhead."]
+    lines += ["", "Cluster rows: whole points per core (ceil(points / cores) in a row), 10 % "
+              "scheduling overhead. 2 ranks at 800 disks gain nothing in a 2·10⁴-step run "
+              "(MPI start-up); bench/engine.py measures 1.56× over 10⁵ steps."]
     figure(table)
     write_results("scaling", table, "\n".join(lines),
                   {"sequential_s": sequential, "parallel_s": parallel, "fan_out": fan_out,
