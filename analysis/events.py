@@ -80,11 +80,17 @@ def collision_velocity(
 
 def collision_intervals(
     t: np.ndarray, p: np.ndarray, weight: float, gamma: float, period: float,
-    transient: float = 0.0,
+    transient: float = 0.0, min_separation: float = 0.4,
 ) -> np.ndarray:
     """Times between successive collisions (periods) after ``transient`` (s): the MD
-    counterpart of :func:`granwave.bouncing_ball.landing_intervals`."""
+    counterpart of :func:`granwave.bouncing_ball.landing_intervals`.
+
+    Collisions are force peaks above (1 + Γ) M g at least ``min_separation`` periods
+    apart: short enough to keep the 0.49 T flights of the period-2 state, long enough to
+    merge the secondary peaks that a pile's internal collisions add to each landing.
+    """
     dt = float(np.median(np.diff(t)))
-    peaks, _ = find_peaks(p, height=(1.0 + gamma) * weight, distance=max(1, int(0.2 * period / dt)))
+    peaks, _ = find_peaks(p, height=(1.0 + gamma) * weight,
+                          distance=max(1, int(min_separation * period / dt)))
     times = t[peaks]
     return np.diff(times[times >= transient]) / period

@@ -35,7 +35,10 @@ E_PW = physics.restitution(1e7, 1e4, float(physics.disk_mass(0.1, 5.0)))
 EXACT_GAMMAS = np.round(np.arange(1.5, 7.0001, 0.02), 3)
 MD_GAMMAS = list(np.round(np.arange(2.0, 6.0001, 0.25), 3))
 SHOWN = 16  # intervals kept per Γ
-ALTERNATION = 0.01  # periods: above it a Γ counts as period-doubled
+#: Alternation (periods) above which a Γ counts as period-doubled, per model: the single
+#: disk is as clean as the exact ball; the tube's landings jitter by up to 0.2 T even in
+#: period 1 (measured alternation 0.03–0.19 at Γ = 1.5–3), so it needs 0.3.
+ALTERNATION = {"single disk": 0.01, "narrow tube": 0.3}
 
 
 def exact_rows() -> list[dict]:
@@ -66,11 +69,15 @@ def md_scene(name: str, system: dict, gamma: float, periods: float, root: Path) 
     return [{"model": name, "Gamma": gamma, "interval": v} for v in iv[-SHOWN:]]
 
 
-def first_doubling(rows: pd.DataFrame) -> float:
-    for g, grp in rows.groupby("Gamma"):
-        if bb.alternation(grp["interval"].to_numpy()) > ALTERNATION:
-            return float(g)
-    return float("nan")
+def alternations(rows: pd.DataFrame) -> pd.Series:
+    """Mean |Δ_{k+1} − Δ_k| (periods) of each Γ's collision intervals."""
+    return rows.groupby("Gamma")["interval"].agg(lambda v: bb.alternation(v.to_numpy()))
+
+
+def first_doubling(rows: pd.DataFrame, threshold: float) -> float:
+    alt = alternations(rows)
+    doubled = alt[alt > threshold]
+    return float(doubled.index.min()) if len(doubled) else float("nan")
 
 
 def figure(points: pd.DataFrame) -> None:
@@ -121,10 +128,13 @@ def main() -> None:
          "reference": bb.period_doubling_inelastic(), "resolution": 1e-4},
         {"model": f"exact ball, e = {E_PW:.4f}", "first_doubling_Gamma": gamma_exact,
          "reference": float("nan"), "resolution": 1e-4},
-        *({"model": m, "first_doubling_Gamma": first_doubling(points[points["model"] == m]),
+        *({"model": m, "first_doubling_Gamma": first_doubling(points[points["model"] == m],
+                                                                ALTERNATION[m]),
            "reference": gamma_exact, "resolution": 0.25}
           for m in ("single disk", "narrow tube")),
     ])
+    alt = pd.DataFrame({m: alternations(points[points["model"] == m])
+                        for m in ("single disk", "narrow tube")})
     table.to_csv(RESULTS / "bifurcation_gamma.csv", index=False)
     figure(points)
     lines = ["# Bifurcation: first period doubling", "",
@@ -132,6 +142,10 @@ def main() -> None:
     for _, r in table.iterrows():
         lines.append(f"| {r['model']} | {r['first_doubling_Gamma']:.4g} | "
                      f"{r['reference']:.4g} | {r['resolution']:g} |")
+    lines += ["", "Alternation of the collision intervals (periods) against Γ:", "",
+              "| Γ | single disk | narrow tube |", "| --- | --- | --- |"]
+    lines += [f"| {g:g} | {r['single disk']:.3f} | {r['narrow tube']:.3f} |"
+              for g, r in alt.iterrows()]
     lines += ["", f"Exact diagram ({len(EXACT_GAMMAS)} Γ values): {exact_s:.0f} s; MD "
               f"(2 × {len(MD_GAMMAS)} runs on 2 cores): {md_s:.0f} s."]
     write_results("bifurcation", points, "\n".join(lines),
