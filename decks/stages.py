@@ -224,7 +224,7 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     else:
         _gzip(dump_part, dump_file)
     series_part.replace(series_file)
-    for done in (*workdir.glob("checkpoint.*"),):
+    for done in workdir.glob("checkpoint.*"):  # the restarts and their checkpoint.json
         done.unlink()
     products = [series_file, dump_file]
     summary = {
