@@ -19,13 +19,14 @@ class Collision:
 
 def collision_times(
     t: np.ndarray, p: np.ndarray, weight: float, gamma: float, period: float,
+    min_separation: float = 0.5,
 ) -> np.ndarray:
     """Indices of the peaks of p(t) that are pile–plate collisions.
 
     A collision is a maximum of p higher than (1 + Γ) M g, the largest force the plate can
-    exert while merely carrying the pile (M (g + a) with |a| ≤ Γ g), and at least half a
-    period after the previous one (one impact per period at most; a second, weaker bounce
-    within the same period is not a new collision).
+    exert while merely carrying the pile (M (g + a) with |a| ≤ Γ g), and at least
+    ``min_separation`` periods after the previous one (by default half a period: one
+    impact per period at most; a second, weaker bounce within it is not a new collision).
 
     Parameters
     ----------
@@ -40,7 +41,7 @@ def collision_times(
     """
     dt = float(np.median(np.diff(t)))
     peaks, _ = find_peaks(p, height=(1.0 + gamma) * weight,
-                          distance=max(1, int(0.5 * period / dt)))
+                          distance=max(1, int(min_separation * period / dt)))
     return peaks
 
 
@@ -89,8 +90,5 @@ def collision_intervals(
     apart: short enough to keep the 0.49 T flights of the period-2 state, long enough to
     merge the secondary peaks that a pile's internal collisions add to each landing.
     """
-    dt = float(np.median(np.diff(t)))
-    peaks, _ = find_peaks(p, height=(1.0 + gamma) * weight,
-                          distance=max(1, int(min_separation * period / dt)))
-    times = t[peaks]
+    times = t[collision_times(t, p, weight, gamma, period, min_separation)]
     return np.diff(times[times >= transient]) / period

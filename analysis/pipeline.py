@@ -19,6 +19,7 @@ Choices (documented once, here):
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 from typing import Any
 
@@ -92,11 +93,10 @@ def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
     found = ev.collisions(t, s["p"], u, weight, gamma, period)[opts["skip_collisions"]:]
     peak_u = np.array([u[c.u_peak] for c in found])
     v_coll = ev.collision_velocity(t, s["com_y"], s["v_plate"], found) / v0
-    lag = ev.rise_times(t, u, found) - t[[c.peak for c in found]] if found else np.array([])
-    lag = np.abs(lag)
+    peaks_t = t[[c.peak for c in found]]
+    lag = np.abs(ev.rise_times(t, u, found) - peaks_t) if found else np.array([])
 
     # ---- U_a(t) and τ ----
-    peaks_t = t[[c.peak for c in found]]
     window = float(np.median(np.diff(peaks_t))) if len(found) > 1 else period
     length = int(round(window / dt_series))
     u_a, segments = aligned_decay(u, np.array([c.u_peak for c in found], int), length)
@@ -121,7 +121,7 @@ def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
     acf = VelocityAutocorrelation(int(round(opts["autocorrelation_periods"] * spp / dump_every)))
     snap_fields: dict[int, dict[str, np.ndarray]] = {}
     steps, vx_xt, strobe = [], [], []
-    for fr in (first, *frames):
+    for fr in itertools.chain([first], frames):  # streamed: one frame in memory
         fields = binned_fields(fr.x, fr.y, fr.vx, fr.vy, fr.mass, width, opts["bin_width"])
         steps.append(fr.step)
         vx_xt.append(fields["Vx"] / v0)
