@@ -4,7 +4,8 @@
 from pathlib import Path
 
 from granwave.config import (
-    find_point, load_config, points, relax_params, runtime_minutes, vibrate_params,
+    find_point, load_config, points, previous_point, relax_params, runtime_minutes,
+    vibrate_params,
 )
 from decks import stages
 from analysis import figures, pipeline
@@ -21,7 +22,7 @@ FIGURES = figures.figure_files("figures")
 wildcard_constraints:
     system=r"[A-Za-z][A-Za-z0-9_-]*",
     seed=r"\d+",
-    point=r"G[^_/]+_f[^_/]+",
+    point=r"G[^_/]+_f[^_/]+(_up|_down)?",
 
 
 def run_dir(pt):
@@ -30,6 +31,15 @@ def run_dir(pt):
 
 def point_of(w):
     return find_point(CFG, w.system, int(w.seed), w.point)
+
+
+def start_state(w):
+    """The restart a point starts from: the relaxed pile, or on a continuation branch the
+    previous point's final state."""
+    prev = previous_point(CFG, point_of(w))
+    if prev is None:
+        return f"results/{w.system}/seed{w.seed}/relax/relax.restart"
+    return f"{run_dir(prev)}/final.restart"
 
 
 # what a scheduler is asked for (profiles/slurm); estimated from the measured engine cost
@@ -87,9 +97,10 @@ rule relax:
 
 rule vibrate:
     input:
-        "results/{system}/seed{seed}/relax/relax.restart",
+        start_state,
     output:
         series=f"{RUN}/series.txt",
+        final=f"{RUN}/final.restart",
         dump=f"{RUN}/dump.lammpstrj.gz",
         params=f"{RUN}/params.json",
         summary=f"{RUN}/summary.json",

@@ -169,7 +169,8 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     """Vibrate the relaxed pile at one (Γ, f) and write series, dumps and summary.
 
     Files in ``workdir``: ``vibrate.lmp`` (the deck), ``params.json`` (resolved parameters),
-    ``log.lammps``, ``series.txt``, ``dump.lammpstrj.gz`` and, last, ``summary.json``.
+    ``log.lammps``, ``series.txt``, ``dump.lammpstrj.gz``, ``final.restart`` (the final
+    state, where a continuation branch's next point starts) and, last, ``summary.json``.
     While the engine runs, series and dumps are written under ``*.part`` names and only
     renamed once the run has succeeded, so a killed run never leaves them looking
     complete. With ``vibrate.checkpoint_periods`` the engine also writes restarts; a run
@@ -180,7 +181,7 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     write_json(workdir / "params.json", params)
     engine = params["engine"]["name"]
     series_file, dump_file = workdir / "series.txt", workdir / "dump.lammpstrj.gz"
-    series_part = workdir / "series.part"
+    series_part, final_part = workdir / "series.part", workdir / "final.restart.part"
     # LIGGGHTS writes plain text dumps; they are compressed once the run has succeeded
     dump_part = workdir / ("dump.part.gz" if engine == "lammps" else "dump.part")
     resume = _checkpoint(workdir, params) if params.get("checkpoint_every") else None
@@ -204,32 +205,35 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
         "restart_file": str(Path(restart).resolve()),
         "series_file": series_part.name,
         "dump_file": dump_part.name,
+        "final_file": final_part.name,
         "thermo_every": params["steps_per_period"],
         "resume": resume[0] if resume else 0,
     }))
     log = workdir / "log.lammps"
-    for final in (series_file, dump_file):
+    for final in (series_file, dump_file, workdir / "final.restart"):
         final.unlink(missing_ok=True)
     start = time.perf_counter()
-    run = run_engine(deck, log, params["N"], [series_part, dump_part],
+    run = run_engine(deck, log, params["N"], [series_part, dump_part, final_part],
                      params["engine"]["mpi_ranks"], engine, keep=resume is not None)
     series = np.loadtxt(series_part, comments="#", ndmin=2)
     try:
         check_series(series, params, log)
     except EngineError:
-        mark_incomplete([series_part, dump_part])
+        mark_incomplete([series_part, dump_part, final_part])
         raise
     if engine == "lammps":
         dump_part.replace(dump_file)
     else:
         _gzip(dump_part, dump_file)
     series_part.replace(series_file)
+    final_part.replace(workdir / "final.restart")
     for done in workdir.glob("checkpoint.*"):  # the restarts and their checkpoint.json
         done.unlink()
     products = [series_file, dump_file]
     summary = {
         "system": params["system"], "seed": params["seed"],
         "Gamma": params["Gamma"], "f": params["f"], "amplitude": params["amplitude"],
+        "branch": params["branch"], "starts_from": params["starts_from"],
         "phase_convention": params["phase_convention"], "frame": params["engine"]["frame"],
         "engine": run.version, "atoms": run.atoms, "steps": run.steps,
         "resumed_from_step": resume[0] if resume else None,

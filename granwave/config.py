@@ -208,6 +208,7 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
     if eng["name"] == "liggghts" and eng["mpi_ranks"] != 1:
         problems.append(f"config key 'engine.mpi_ranks' = {eng['mpi_ranks']!r}: the liggghts "
                         "engine runs on one rank")
+    problems += _branch_problems(cfg)
     fig = cfg["figures"]
     if fig["system"] not in cfg["systems"]:
         problems.append(
@@ -224,6 +225,23 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
                     f"config key 'figures.{key}' = {fig[key]!r}: {missing!r} not in "
                     f"systems.{fig['system']}.Gamma"
                 )
+    return problems
+
+
+def _branch_problems(cfg: dict[str, Any]) -> list[str]:
+    """A continuation chain needs whole periods (the plate is back at rest, y = v = 0,
+    where the next point's motion starts) and a down branch needs the up branch."""
+    problems = []
+    periods = cfg["vibrate"]["periods"]
+    for name, sysc in cfg["systems"].items():
+        chained = [b for b in sysc["branches"] if b != INDEPENDENT]
+        if "down" in chained and "up" not in chained:
+            problems.append(f"config key 'systems.{name}.branches' = {sysc['branches']!r}: "
+                            "down starts from the up branch's final state; add up")
+        if chained and float(periods) != round(periods):
+            problems.append(f"config key 'vibrate.periods' = {periods!r} must be a whole "
+                            f"number for the continuation branches of system '{name}' "
+                            "(each point must end with the plate at rest, where the next starts)")
     return problems
 
 
@@ -259,29 +277,55 @@ def load_config(source: dict[str, Any] | str | Path) -> dict[str, Any]:
     return raw
 
 
+#: How a point of a sweep starts (systems.<name>.branches): from the relaxed pile, or
+#: from the final state of the previous point of a continuation chain in Γ.
+INDEPENDENT = "independent"
+
+
 @dataclass(frozen=True)
 class Point:
-    """One vibrated run: a system, a seed and a (Γ, f) pair."""
+    """One vibrated run: a system, a seed, a (Γ, f) pair and the branch it belongs to."""
 
     system: str
     seed: int
     gamma: float
     f: float
+    branch: str = INDEPENDENT
 
     @property
     def key(self) -> str:
-        return point_key(self.gamma, self.f)
+        """Directory name: ``G2.5_f10``, or ``G2.5_f10_up`` on a continuation branch."""
+        base = point_key(self.gamma, self.f)
+        return base if self.branch == INDEPENDENT else f"{base}_{self.branch}"
 
 
 def points(cfg: dict[str, Any]) -> list[Point]:
-    """Every (system, seed, Γ, f) the config asks for, in config order."""
+    """Every (system, seed, Γ, f, branch) the config asks for, in config order."""
     return [
-        Point(name, seed, float(g), float(f))
+        Point(name, seed, float(g), float(f), branch)
         for name, sysc in cfg["systems"].items()
         for seed in cfg["seeds"]
+        for branch in sysc["branches"]
         for f in sysc["f"]
         for g in sysc["Gamma"]
     ]
+
+
+def previous_point(cfg: dict[str, Any], point: Point) -> Point | None:
+    """The point whose final state ``point`` starts from; None: the relaxed pile.
+
+    up: the next lower Γ (the lowest starts from the relaxed pile); down: the next higher
+    Γ, and the highest starts from the up branch's final state at that Γ.
+    """
+    if point.branch == INDEPENDENT:
+        return None
+    gammas = sorted(float(g) for g in cfg["systems"][point.system]["Gamma"])
+    i = gammas.index(point.gamma)
+    if point.branch == "up":
+        return None if i == 0 else Point(point.system, point.seed, gammas[i - 1], point.f, "up")
+    if i == len(gammas) - 1:
+        return Point(point.system, point.seed, point.gamma, point.f, "up")
+    return Point(point.system, point.seed, gammas[i + 1], point.f, "down")
 
 
 def runtime_minutes(cfg: dict[str, Any], system: str, steps: int) -> int:
@@ -334,6 +378,8 @@ def vibrate_params(cfg: dict[str, Any], point: Point) -> dict[str, Any]:
         {
             "Gamma": point.gamma,
             "f": point.f,
+            "branch": point.branch,
+            "starts_from": (prev.key if (prev := previous_point(cfg, point)) else "relaxed pile"),
             "amplitude": amplitude,
             "peak_plate_speed": physics.peak_plate_speed(amplitude, point.f),
             "phase_convention": physics.PLATE_PHASE_CONVENTION,

@@ -267,6 +267,19 @@ properties:
           minItems: 1
           uniqueItems: true
           items: {type: number, exclusiveMinimum: 0}
+        branches:
+          description: >
+            How each Γ of the sweep starts, per f. independent: from the relaxed pile (the
+            paper's protocol). up: a continuation chain in increasing Γ, each point started
+            from the previous point's final state (the lowest Γ from the relaxed pile).
+            down: the same in decreasing Γ, the highest Γ started from the up branch's final
+            state there (an experiment's ramp up, then down). up and down measure
+            hysteresis; down needs up, and both need whole vibrate.periods.
+          type: array
+          minItems: 1
+          uniqueItems: true
+          items: {enum: [independent, up, down]}
+          default: [independent]
   analysis:
     type: object
     additionalProperties: false

@@ -56,12 +56,13 @@ def test_vibrate_deck_renders_the_physics():
     params = vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0))
     deck = render("vibrate.lmp.j2", {**_deck_context(params), "restart_file": "r",
                                      "series_file": "s", "dump_file": "d", "thermo_every": 10,
-                                     "resume": 0})
+                                     "resume": 0, "final_file": "f"})
     assert "{{" not in deck and "{%" not in deck
     assert f"wiggle y {params['amplitude']} 0.1" in deck
     assert "damping mass_velocity" in deck and "tangential linear_history" in deck
     assert "fix             move all nve/sphere disc" in deck
     assert "reset_timestep  0" in deck
+    assert deck.rstrip().endswith("write_restart   f")  # the continuation chain's state
     relax = render("relax.lmp.j2", {**_deck_context(relax_params(cfg, "tiny", 1)),
                                     "data_file": "p", "restart_file": "r"})
     assert "pair_style      gran/hooke/history 10000000.0 10000000.0 10000.0 0.0 0.2 0" in relax
