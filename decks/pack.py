@@ -35,11 +35,14 @@ def random_positions(
     height: float,
     rng: np.random.Generator,
     max_tries: int = 20000,
+    periodic: bool = True,
 ) -> np.ndarray:
-    """Random sequential insertion of disks in [0, W) × [a_i, H − a_i], periodic in x.
+    """Random sequential insertion of disks in [0, W) × [a_i, H − a_i], periodic in x, or
+    with ``periodic=False`` in [a_i, W − a_i] × [a_i, H − a_i] (inside side walls at x = 0
+    and x = W).
 
     Disks are placed largest first; each is tried at uniform random positions until it
-    overlaps no placed disk (minimum-image distance in x).
+    overlaps no placed disk (minimum-image distance in x when periodic).
 
     Returns
     -------
@@ -58,10 +61,11 @@ def random_positions(
         a = radii[i]
         px, py, pr = xy[placed, 0], xy[placed, 1], radii[placed]
         for _ in range(max_tries):
-            x = rng.uniform(0.0, width)
+            x = rng.uniform(0.0, width) if periodic else rng.uniform(a, width - a)
             y = rng.uniform(a, height - a)
             dx = np.abs(px - x)
-            dx = np.minimum(dx, width - dx)
+            if periodic:
+                dx = np.minimum(dx, width - dx)
             if np.all(dx**2 + (py - y) ** 2 >= (pr + a) ** 2):
                 break
         else:
@@ -114,7 +118,8 @@ def pack(params: dict[str, Any], data_path: Path) -> dict[str, Any]:
         params["N"], p["radius_mean"], p["radius_std"], p["radius_cut_sigma"], rng
     )
     height = params["insert_height"]
-    xy = random_positions(radii, params["W"], height, rng)
+    xy = random_positions(radii, params["W"], height, rng,
+                          periodic=params["walls"] == "periodic")
     write_data_file(
         data_path, radii, xy, params["W"], -2.0 * params["radius_max"], height,
         p["areal_density"],

@@ -23,9 +23,11 @@ COLUMNS = ("id", "radius", "mass", "x", "y", "vx", "vy", "omegaz")
 def run_disks(
     params: dict[str, Any], workdir: Path, disks: list[dict[str, float]], *, wall: bool,
     gravity: float, steps: int, every: int = 1, box: tuple[float, float] = (1.0, 1.0),
-    legacy_wall: bool = False,
+    legacy_wall: bool = False, context: dict[str, Any] | None = None,
 ) -> dict[str, np.ndarray]:
-    """Run the verification deck on ``disks`` (dicts of x, y, radius, vx, vy).
+    """Run the verification deck on ``disks`` (dicts of x, y, radius, vx, vy); ``context``
+    overrides deck variables last (e.g. moving side walls: walls, moving, frame, amplitude,
+    period).
 
     Returns ``t`` (s, shape (frames,)) and each of :data:`COLUMNS` with shape
     (frames, disks).
@@ -41,7 +43,7 @@ def run_disks(
         **params, "gravity": gravity, "moving": False, "wall": wall, "disks": disks,
         "legacy_wall": legacy_wall, "W": box[0], "H": box[1],
         "skin": 0.2 * min(d["radius"] for d in disks), "every": every, "steps": steps,
-        "out_file": out.name,
+        "out_file": out.name, **(context or {}),
     }))
     run_engine(deck, workdir / "disks.log", len(disks), [out], 1, engine)
     steps_seen, tables = [], []

@@ -309,6 +309,7 @@ def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
         "seed": int(seed),
         "W": float(sysc["W"]),
         "N": int(sysc["N"]),
+        "walls": sysc["walls"],
         "insert_height": insert_height(cfg, system),
         "particles": dict(cfg["particles"]),
         "radius_min": r_min,

@@ -251,6 +251,15 @@ properties:
           description: Number of disks.
           type: integer
           minimum: 1
+        walls:
+          description: >
+            Side walls. periodic: x is periodic. frictional: vertical walls at x = 0 and
+            x = W with the plate's contact law, moving with the plate (lab frame: the
+            walls carry the plate's vertical velocity; plate frame: they rest); x is then
+            not periodic, and the fields' periodic x bins and derivatives (analysis.fields)
+            wrap across the walls. Part of the relaxed pile.
+          enum: [periodic, frictional]
+          default: periodic
         insert_height:
           description: Height (cm) of the random insertion region above the plate.
           type: number
