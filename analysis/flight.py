@@ -1,0 +1,177 @@
+"""The pile's flights read from its centre of mass and the plate force (SPEC.md: "the pile's
+flight read from its centre of mass relative to the plate").
+
+The pile is in flight while the plate force p(t) is below a small fraction of its weight
+M g. A flight is timed from the pile's last contact with the plate (p reaching zero) to its
+first one again, linearly interpolated between samples; flights shorter than a fifth of a
+period are the rebound hops and chattering that follow a landing, as in
+:func:`granwave.bouncing_ball.landings`, and are not counted (the next flight then starts
+at the end of the last hop, as the exact map's does). Unlike force peaks, this ignores the
+pile's internal collisions: only the plate's contact with the pile counts.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Plate force, as a fraction of the pile's weight, below which the pile is in flight. A
+#: resting pile presses with M g (1 + Γ cos 2πft) ≥ 0, so the threshold makes the detected
+#: take-off early by about FRACTION / (Γ sin φ*) rad (φ* the rigid take-off phase): 0.0028 T
+#: at Γ = 3. Measured on the 10- and 20-deep tubes (bench/tube.py): inside a flight p is
+#: exactly 0 except for the impacts of single stragglers, and on the plate it stays above
+#: 0.1 M g except within a few samples of take-off; 0.05 separates the two.
+FRACTION = 0.05
+#: Plate force (fraction of M g) taken as no contact at all: the flight's ends.
+ZERO = 1e-9
+#: Flights shorter than this many periods are rebound hops, not flights.
+MIN_FLIGHT = 0.2
+
+
+@dataclass(frozen=True)
+class Flights:
+    """Per flight: take-off and landing times (s), duration (s), the highest centre of mass
+    relative to the plate during the flight (cm) and its rise above the take-off height (cm)."""
+
+    takeoff: np.ndarray
+    landing: np.ndarray
+    duration: np.ndarray
+    apex: np.ndarray
+    rise: np.ndarray
+
+    def __len__(self) -> int:
+        return int(self.takeoff.size)
+
+
+def _crossing(t: np.ndarray, p: np.ndarray, i: int, level: float) -> float:
+    """Time (s) at which p crosses ``level`` between samples i − 1 and i (linear)."""
+    p0, p1 = p[i - 1], p[i]
+    if p1 == p0:
+        return float(t[i])
+    return float(t[i - 1] + (level - p0) / (p1 - p0) * (t[i] - t[i - 1]))
+
+
+def _contact_ends(
+    t: np.ndarray, p: np.ndarray, up: int, down: int, level: float, weight: float,
+) -> tuple[float, float]:
+    """(take-off, landing) times (s) of the airborne run of samples [up, down).
+
+    Where p reaches zero inside the run (no disk touches the plate), the flight is timed
+    from the last contact to the first one: p's crossings of ZERO · M g, so that the
+    threshold only decides *whether* the pile flies, not *when* (a resting pile unloads
+    linearly: timing at the threshold would make every take-off early by about
+    fraction / (Γ sin φ*) rad, 0.0035 T at Γ = 2.5). Otherwise the threshold crossings.
+    """
+    eps = ZERO * weight
+    free = np.nonzero(p[up:down] <= eps)[0]
+    if free.size == 0:
+        return _crossing(t, p, up, level), _crossing(t, p, down, level)
+    first, last = up + int(free[0]), up + int(free[-1])
+    t_off = _crossing(t, p, first, eps) if first > 0 else float(t[first])
+    return t_off, _crossing(t, p, last + 1, eps)
+
+
+def flights(
+    t: np.ndarray, p: np.ndarray, h: np.ndarray, weight: float, period: float,
+    fraction: float = FRACTION, min_flight: float = MIN_FLIGHT, merge: float = 0.0,
+) -> Flights:
+    """The pile's flights.
+
+    Parameters
+    ----------
+    t, p : arrays
+        Time (s) and total vertical force of the plate on the pile (dyn).
+    h : array
+        Centre-of-mass height of the pile relative to the plate (cm).
+    weight : float
+        M g (dyn).
+    period : float
+        Vibration period T (s).
+    fraction : float
+        In flight while p < fraction · M g.
+    min_flight : float
+        Shortest flight counted (periods).
+    merge : float
+        Contacts shorter than this (periods) inside a flight are a straggler's impact, not
+        a landing: the flight goes on through them. 0 keeps every contact.
+
+    Returns
+    -------
+    Flights
+        Only complete flights: one airborne at the first or last sample is dropped.
+    """
+    t, p, h = (np.asarray(a, dtype=float) for a in (t, p, h))
+    level = fraction * weight
+    air = p < level
+    edges = np.diff(air.astype(np.int8))
+    ups = np.nonzero(edges == 1)[0] + 1    # first airborne sample of a run
+    downs = np.nonzero(edges == -1)[0] + 1  # first sample back on the plate
+    if air[0]:
+        downs = downs[1:]  # the run in progress at the start has no take-off
+    ups = ups[: downs.size]  # the run in progress at the end has no landing
+    if merge > 0 and ups.size > 1:
+        short = (t[ups[1:]] - t[downs[:-1]]) < merge * period
+        ups = np.concatenate([ups[:1], ups[1:][~short]])
+        downs = np.concatenate([downs[:-1][~short], downs[-1:]])
+    out = {k: [] for k in ("takeoff", "landing", "duration", "apex", "rise")}
+    for up, down in zip(ups, downs, strict=True):
+        t_off, t_land = _contact_ends(t, p, up, down, level, weight)
+        if t_land - t_off < min_flight * period:
+            continue
+        h_off = float(np.interp(t_off, t[up - 1:up + 1], h[up - 1:up + 1]))
+        apex = float(h[up:down].max())
+        out["takeoff"].append(t_off)
+        out["landing"].append(t_land)
+        out["duration"].append(t_land - t_off)
+        out["apex"].append(apex)
+        out["rise"].append(apex - h_off)
+    return Flights(**{k: np.array(v, dtype=float) for k, v in out.items()})
+
+
+def steady(found: Flights, start: float) -> Flights:
+    """The flights that take off at or after ``start`` (s): the stationary part."""
+    keep = found.takeoff >= start
+    return Flights(**{k: getattr(found, k)[keep] for k in
+                      ("takeoff", "landing", "duration", "apex", "rise")})
+
+
+def alternation(durations: np.ndarray) -> float:
+    """Mean |τ_{k+1} − τ_k| of successive flight times (same unit as ``durations``): 0 in
+    period 1, the gap between the two branches after a period doubling."""
+    d = np.asarray(durations, dtype=float)
+    return float(np.mean(np.abs(np.diff(d)))) if d.size > 1 else float("nan")
+
+
+def exact_flights(
+    gamma: float, e: float, f: float, g: float, flights_wanted: int, transient: int = 200,
+    min_flight: float = MIN_FLIGHT,
+) -> Flights:
+    """The exact inelastic ball's flights (:func:`granwave.bouncing_ball.bounce`) in the
+    form of :func:`flights`: times in s from the start of vibration, heights in cm (the ball's
+    height above its resting contact). The first ``transient`` flights are skipped.
+
+    A flight starts at the impact (or the end of sticking) before a landing and lasts longer
+    than ``min_flight`` periods; the apex is the maximum of the ball's height above the plate,
+    w₀ s − s²/2 + Γ (cos(φ₀ + s) − cos φ₀ + s sin φ₀) in units of g/ω², on a fine grid.
+    """
+    from granwave import bouncing_ball as bb
+
+    w = 2.0 * np.pi * f
+    length = g / w**2
+    rows = []
+    prev = None
+    for impact in bb.bounce(gamma, e):
+        start = impact.phase - impact.flight
+        if impact.flight > min_flight * 2.0 * np.pi:
+            w0 = e * prev.speed if prev is not None and abs(start - prev.phase) < 1e-9 else 0.0
+            s = np.linspace(0.0, impact.flight, 2001)
+            z = w0 * s - 0.5 * s**2 + gamma * (np.cos(start + s) - np.cos(start)
+                                               + s * np.sin(start))
+            rows.append((start / w, impact.phase / w, impact.flight / w, z.max() * length))
+            if len(rows) == transient + flights_wanted:
+                break
+        prev = impact
+    a = np.array(rows[transient:], dtype=float)
+    return Flights(takeoff=a[:, 0], landing=a[:, 1], duration=a[:, 2], apex=a[:, 3],
+                   rise=a[:, 3])
