@@ -16,17 +16,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Plate force, as a fraction of the pile's weight, below which the pile is in flight. A
-#: resting pile presses with M g (1 + Γ cos 2πft) ≥ 0, so the threshold makes the detected
-#: take-off early by about FRACTION / (Γ sin φ*) rad (φ* the rigid take-off phase): 0.0028 T
-#: at Γ = 3. Measured on the 10- and 20-deep tubes (bench/tube.py): inside a flight p is
-#: exactly 0 except for the impacts of single stragglers, and on the plate it stays above
-#: 0.1 M g except within a few samples of take-off; 0.05 separates the two.
+#: Plate force, as a fraction of the pile's weight, below which the pile is airborne. It
+#: only decides whether the pile flies; the flight is timed from p's zero crossings. In the
+#: 12 runs of the smoke bench (depths 1 and 10, periodic and walled, Γ = 2.5, 3, 4) every
+#: fraction from 0.01 to 0.2 finds the same flights, whose mean duration moves by at most
+#: 0.003 T between 0.01 and 0.05 and by up to 0.015 T at 0.2 (contacts that unload slowly,
+#: with p lingering below 0.2 M g, begin to count as flight): 0.05 sits in the plateau.
 FRACTION = 0.05
 #: Plate force (fraction of M g) taken as no contact at all: the flight's ends.
 ZERO = 1e-9
 #: Flights shorter than this many periods are rebound hops, not flights.
 MIN_FLIGHT = 0.2
+#: Contact phases carrying less impulse than this fraction of M g T are stragglers.
+IMPULSE = 0.1
 
 
 @dataclass(frozen=True)
@@ -74,7 +76,7 @@ def _contact_ends(
 
 def flights(
     t: np.ndarray, p: np.ndarray, h: np.ndarray, weight: float, period: float,
-    fraction: float = FRACTION, min_flight: float = MIN_FLIGHT, merge: float = 0.0,
+    fraction: float = FRACTION, min_flight: float = MIN_FLIGHT, impulse: float = IMPULSE,
 ) -> Flights:
     """The pile's flights.
 
@@ -89,12 +91,14 @@ def flights(
     period : float
         Vibration period T (s).
     fraction : float
-        In flight while p < fraction · M g.
+        Airborne while p < fraction · M g.
     min_flight : float
-        Shortest flight counted (periods).
-    merge : float
-        Contacts shorter than this (periods) inside a flight are a straggler's impact, not
-        a landing: the flight goes on through them. 0 keeps every contact.
+        Shortest flight (periods). Shorter airborne gaps (a contact force swinging through
+        zero, a rebound hop) belong to the contact around them.
+    impulse : float
+        A contact phase whose impulse ∫ p dt is below ``impulse`` · M g T is a straggler's
+        impact inside a flight, not a landing (0 keeps every contact). Over a cycle the
+        plate delivers M g T on average, nearly all of it in the landings.
 
     Returns
     -------
@@ -110,15 +114,19 @@ def flights(
     if air[0]:
         downs = downs[1:]  # the run in progress at the start has no take-off
     ups = ups[: downs.size]  # the run in progress at the end has no landing
-    if merge > 0 and ups.size > 1:
-        short = (t[ups[1:]] - t[downs[:-1]]) < merge * period
-        ups = np.concatenate([ups[:1], ups[1:][~short]])
-        downs = np.concatenate([downs[:-1][~short], downs[-1:]])
+    # airborne gaps shorter than a flight join the contacts around them
+    long = (t[downs] - t[ups]) >= min_flight * period
+    ups, downs = ups[long], downs[long]
+    if impulse > 0 and ups.size > 1:
+        dt = np.gradient(t)
+        kick = np.array([np.sum(np.maximum(p[d:u], 0.0) * dt[d:u])
+                         for d, u in zip(downs[:-1], ups[1:], strict=True)])
+        light = kick < impulse * weight * period
+        ups = np.concatenate([ups[:1], ups[1:][~light]])
+        downs = np.concatenate([downs[:-1][~light], downs[-1:]])
     out = {k: [] for k in ("takeoff", "landing", "duration", "apex", "rise")}
     for up, down in zip(ups, downs, strict=True):
         t_off, t_land = _contact_ends(t, p, up, down, level, weight)
-        if t_land - t_off < min_flight * period:
-            continue
         h_off = float(np.interp(t_off, t[up - 1:up + 1], h[up - 1:up + 1]))
         apex = float(h[up:down].max())
         out["takeoff"].append(t_off)
@@ -137,10 +145,13 @@ def steady(found: Flights, start: float) -> Flights:
 
 
 def alternation(durations: np.ndarray) -> float:
-    """Mean |τ_{k+1} − τ_k| of successive flight times (same unit as ``durations``): 0 in
-    period 1, the gap between the two branches after a period doubling."""
+    """Median |τ_{k+1} − τ_k| of successive flight times (same unit as ``durations``): 0 in
+    period 1, the gap between the two branches after a period doubling. The median ignores
+    a sporadic disturbed flight (a disk of a single row out of step), which the mean would
+    count twice."""
     d = np.asarray(durations, dtype=float)
-    return float(np.mean(np.abs(np.diff(d)))) if d.size > 1 else float("nan")
+    return float(np.median(np.abs(np.diff(d)))) if d.size > 1 else float("nan")
+
 
 
 def exact_flights(

@@ -52,9 +52,10 @@ def test_flights_are_timed_from_contact_to_contact():
 def test_flights_cut_at_the_ends_and_merge_stragglers():
     t, p, h = _series([(0.2, 0.3), (0.5, 0.502), (0.7, 0.8)])
     # airborne at the start and at the end: those two runs are incomplete
-    assert len(fl.flights(t, p, h, WEIGHT, T)) == 2
-    # a 2 ms contact inside a flight is one disk's impact, not a landing
-    merged = fl.flights(t, p, h, WEIGHT, T, merge=0.05)
+    # a 2 ms contact inside a flight is one disk's impact, not a landing: its impulse is
+    # 0.02 M g T
+    assert len(fl.flights(t, p, h, WEIGHT, T, impulse=0.0)) == 2
+    merged = fl.flights(t, p, h, WEIGHT, T)
     assert len(merged) == 1
     assert merged.duration == pytest.approx([0.4], abs=1e-4)
 
@@ -62,6 +63,8 @@ def test_flights_cut_at_the_ends_and_merge_stragglers():
 def test_alternation():
     assert fl.alternation(np.array([0.8, 0.8, 0.8])) == 0.0
     assert fl.alternation(np.array([1.2, 0.5, 1.2, 0.5])) == pytest.approx(0.7)
+    # one disturbed flight in period 1 does not make it period 2
+    assert fl.alternation(np.array([0.8, 0.8, 0.8, 0.6, 0.8, 0.8, 0.8])) == 0.0
 
 
 E_PW = physics.restitution(1e7, 1e4, float(physics.disk_mass(0.1, 5.0)))
