@@ -251,7 +251,7 @@ def figure(points: pd.DataFrame, name: str) -> None:
             ax.scatter(d["Gamma"], d["flight"], s=10, c=colour, marker="s", alpha=0.6,
                        label=f"MD, {walls}")
         ax.set_ylabel("flight / T")
-        ax.set_title(f"depth {depth} (N = {DISKS_PER_LAYER * depth}, W = 1)", fontsize=9)
+        ax.set_title(f"depth {int(depth)} (N = {DISKS_PER_LAYER * int(depth)}, W = 1)", fontsize=9)
     axes[0, 0].legend(frameon=False, fontsize=7, ncol=2)
     axes[-1, 0].set_xlabel("Γ")
     fig.savefig(RESULTS / f"{name}.png", dpi=130, bbox_inches="tight")
