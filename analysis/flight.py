@@ -154,6 +154,14 @@ def alternation(durations: np.ndarray) -> float:
 
 
 
+def stagger(durations: np.ndarray) -> float:
+    """|mean of the even flights − mean of the odd ones|: the gap between the branches of
+    a period-2 state that keeps its parity, and only √(2/n) σ for flights that jitter by σ
+    without alternating (where :func:`alternation` gives about σ)."""
+    d = np.asarray(durations, dtype=float)
+    return float(abs(d[0::2].mean() - d[1::2].mean())) if d.size > 1 else float("nan")
+
+
 def exact_flights(
     gamma: float, e: float, f: float, g: float, flights_wanted: int, transient: int = 200,
     min_flight: float = MIN_FLIGHT,

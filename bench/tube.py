@@ -1,7 +1,8 @@
 """The narrow tube as a tube: the pile's flight time against Γ by depth, periodic and walled,
 beside the exact inelastic ball (issue 11).
 
-W = 1 (about five mean disks wide), N = 5 × depth for depths of 1, 2, 5, 10 and 20 layers,
+W = 1 (about five mean disks wide), N = 5 × depth for depths of 1, 2, 5, 10 and 20 layers
+(a single row of 4 at depth 1),
 with periodic x and with frictional side walls; Γ on a grid of 0.1 over 2.5–5.0 and 0.5
 outside it (1.5–6); f = 10 Hz. Depths 10 and 20 are repeated with 3 seeds, and at
 k_n = k_s = 1e6 (γ_n scaled by 1/√10 so that e_pp and e_pw stay the same; the timestep
@@ -85,7 +86,13 @@ class Scene:
 
     @property
     def n(self) -> int:
-        return DISKS_PER_LAYER * self.depth
+        return disks(self.depth)
+
+
+def disks(depth: int) -> int:
+    """N of a tube ``depth`` layers deep: 5 per layer, but 4 for a single row (five disks of
+    mean diameter 0.2 fill W = 1 exactly; seed 1's five sum to 1.044 and one sits on top)."""
+    return DISKS_PER_LAYER - 1 if depth == 1 else DISKS_PER_LAYER * depth
 
 
 def scenes(smoke: bool) -> list[Scene]:
@@ -149,7 +156,8 @@ def vibrate(scene: Scene, gamma: float, gammas: tuple[float, ...], root: Path) -
             for to, d, r in zip(found.takeoff, found.duration, found.rise, strict=True)]
     cost = {**asdict(scene), "Gamma": gamma, "wall_s": summary["wall_s"],
             "steps": summary["steps"], "timestep": params["timestep"],
-            "alternation": fl.alternation(found.duration / T), "flights": len(found),
+            "alternation": fl.alternation(found.duration / T),
+            "stagger": fl.stagger(found.duration / T), "flights": len(found),
             "median_flight": float(np.median(found.duration / T)) if len(found) else math.nan}
     return {"rows": rows, "cost": cost}
 
@@ -251,7 +259,7 @@ def figure(points: pd.DataFrame, name: str) -> None:
             ax.scatter(d["Gamma"], d["flight"], s=10, c=colour, marker="s", alpha=0.6,
                        label=f"MD, {walls}")
         ax.set_ylabel("flight / T")
-        ax.set_title(f"depth {int(depth)} (N = {DISKS_PER_LAYER * int(depth)}, W = 1)", fontsize=9)
+        ax.set_title(f"depth {int(depth)} (N = {disks(int(depth))}, W = 1)", fontsize=9)
     axes[0, 0].legend(frameon=False, fontsize=7, ncol=2)
     axes[-1, 0].set_xlabel("Γ")
     fig.savefig(RESULTS / f"{name}.png", dpi=130, bbox_inches="tight")
@@ -297,14 +305,15 @@ def main() -> None:
         md_s = time.perf_counter() - md_start
     rows = [r for res in results for r in res["rows"]]
     costs = pd.DataFrame([res["cost"] for res in results])
-    costs["N"] = costs["depth"] * DISKS_PER_LAYER
+    costs["N"] = costs["depth"].map(disks)
     points = pd.concat([exact, pd.DataFrame(rows)], ignore_index=True)
     summary = table(costs, exact)
     figure(points, name)
     proj = projection(costs)
     dt = timestep(Scene(1, "periodic"))
     lines = [f"# The narrow tube by depth{' (smoke subset)' if args.smoke else ''}", "",
-             f"W = 1, N = {DISKS_PER_LAYER} × depth, f = {F:g} Hz; accuracy {ACCURACY} "
+             f"W = 1, N = {DISKS_PER_LAYER} × depth (4 at depth 1: one row), f = {F:g} Hz; "
+             f"accuracy {ACCURACY} "
              f"(dt = {dt:g} s; k_n = 1e6 runs at dt × √10); {TRANSIENT} transient + "
              f"{WINDOW} steady periods per Γ; relax {RELAX_TIME} s. Flights from "
              "analysis.flight (plate force below "
@@ -319,9 +328,13 @@ def main() -> None:
                      f"{r['doubling_grid']:.2g} | {r['doubling_seed_std']:.2g} | "
                      f"{r['end_text']} | {r['end_grid']:.2g} | {r['end_seed_std']:.2g} | "
                      f"{r['ball_deviation']:.3f} |")
-    alt = costs.pivot_table(index="Gamma", columns=["depth", "walls"], values="alternation")
-    lines += ["", "Alternation of successive flights (periods), seed 1, k_n = 1e7:", "",
-              alt.round(3).to_markdown()]
+    base = costs[(costs["seed"] == 1) & (costs["k_n"] == 1.0e7)]
+    alt = base.pivot_table(index="Gamma", columns=["depth", "walls"], values="alternation")
+    stag = base.pivot_table(index="Gamma", columns=["depth", "walls"], values="stagger")
+    lines += ["", "Alternation of successive flights (median |τ_{k+1} − τ_k|, periods), "
+              "seed 1, k_n = 1e7:", "", alt.round(3).to_markdown(), "",
+              "Stagger (|mean of even − mean of odd flights|, periods): period 2 that keeps "
+              "its parity, not jitter:", "", stag.round(3).to_markdown()]
     lines += ["", f"Wall time: exact ball {exact_s:.0f} s; MD {md_s:.0f} s on 2 cores "
               f"({len(results)} runs, relaxations {sum(relax_s.values()):.0f} core-s). "
               f"Cost model {proj['per_step_s']:.3g} s/step + {proj['per_disk_step_s']:.3g} "

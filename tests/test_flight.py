@@ -65,6 +65,9 @@ def test_alternation():
     assert fl.alternation(np.array([1.2, 0.5, 1.2, 0.5])) == pytest.approx(0.7)
     # one disturbed flight in period 1 does not make it period 2
     assert fl.alternation(np.array([0.8, 0.8, 0.8, 0.6, 0.8, 0.8, 0.8])) == 0.0
+    assert fl.stagger(np.array([1.2, 0.5, 1.2, 0.5, 1.2])) == pytest.approx(0.7)
+    jitter = 0.8 + 0.1 * np.random.default_rng(1).standard_normal(400)
+    assert fl.alternation(jitter) > 0.05 and fl.stagger(jitter) < 0.02
 
 
 E_PW = physics.restitution(1e7, 1e4, float(physics.disk_mass(0.1, 5.0)))
