@@ -18,10 +18,12 @@ import numpy as np
 
 #: Plate force, as a fraction of the pile's weight, below which the pile is airborne. It
 #: only decides whether the pile flies; the flight is timed from p's zero crossings. In the
-#: 12 runs of the smoke bench (depths 1 and 10, periodic and walled, Γ = 2.5, 3, 4) every
-#: fraction from 0.01 to 0.2 finds the same flights, whose mean duration moves by at most
-#: 0.003 T between 0.01 and 0.05 and by up to 0.015 T at 0.2 (contacts that unload slowly,
-#: with p lingering below 0.2 M g, begin to count as flight): 0.05 sits in the plateau.
+#: 28 runs of the smoke bench (bench/results/tube_smoke.md: depths 1 and 10, periodic and
+#: walled, 7 Γ from 2.5 to 4.5) fractions 0.01, 0.02 and 0.05 find the same flights in every
+#: run, and their mean duration moves by at most 0.005 T from 0.01 to 0.05; at 0.1–0.2 one
+#: run gains a flight and the mean moves by up to 0.04 T (contacts that unload slowly, p
+#: lingering below 0.2 M g, begin to count as flight). 0.05 is the largest value inside
+#: that plateau, the least sensitive to a straggler resting on the plate.
 FRACTION = 0.05
 #: Plate force (fraction of M g) taken as no contact at all: the flight's ends.
 ZERO = 1e-9
