@@ -116,7 +116,8 @@ def config(scene: Scene, gammas: tuple[float, ...]) -> dict[str, Any]:
     """The validated config of one scene."""
     dt = timestep(scene)
     top: dict[str, Any] = {"relax": {"steps": round(RELAX_TIME / dt)},
-                           "vibrate": {"periods": TRANSIENT + WINDOW}, "seeds": [scene.seed]}
+                           "vibrate": {"periods": TRANSIENT + WINDOW, "dumps_per_period": 1},
+                           "seeds": [scene.seed]}  # the flights need the series only
     if scene.k_n == 1.0e7:
         top["accuracy"] = ACCURACY
     else:
