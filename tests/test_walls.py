@@ -108,7 +108,7 @@ def _decks(engine: str, frame: str, walls: str) -> tuple[str, str]:
                                     "data_file": "p", "restart_file": "r"})
     vibrate = render(names["vibrate"], {**_deck_context(params), "restart_file": "r",
                                         "series_file": "s", "dump_file": "d",
-                                        "thermo_every": 10, "resume": 0})
+                                        "thermo_every": 10, "resume": 0, "final_file": "f"})
     return _commands(relax), _commands(vibrate)
 
 
