@@ -1,27 +1,47 @@
 # granwave — the DAG: pack → relax (once per system, seed) → vibrate (every Γ × f)
 # → analyse → aggregate → figures. Only wiring lives here; the logic is in granwave/,
 # decks/ and analysis/, which the tests call directly.
+import contextlib
+import sys
+import warnings
 from pathlib import Path
 
 from granwave.config import (
-    find_point, load_config, points, relax_params, runtime_minutes, vibrate_params,
+    cores_warning, find_point, layered_config, load_config, points, relax_params,
+    runtime_minutes, vibrate_params,
 )
 from decks import stages
 from analysis import figures, pipeline
 
 # `--configfile X` replaces config.yaml instead of being merged into it, so a profile
-# never inherits systems it does not name.
-if not config:
-    configfile: "config.yaml"
-CFG = load_config(config)  # raises ConfigError naming each bad key before any job starts
+# never inherits systems it does not name; `--config key=value` overrides are laid on top
+# of whichever file is read, their values typed as YAML.
+CFG = load_config(layered_config(  # raises ConfigError naming each bad key before any job
+    workflow.overwrite_configfiles or ["config.yaml"], dict(workflow.config_settings.config)))
 POINTS = points(CFG)
 RUN = "results/{system}/seed{seed}/{point}"
-FIGURES = figures.figure_files("figures")
+SKIPPED = figures.skipped(CFG)  # figures with nothing to show: {stem: why}
+FIGURES = figures.figure_files("figures", SKIPPED)
+if workflow.is_main_process:  # job processes parse this file again: warn once
+    for stem, why in SKIPPED.items():
+        print(f"granwave: figure {stem} skipped: {why}", file=sys.stderr)
+    if (message := cores_warning(CFG, workflow.cores)):
+        print(message, file=sys.stderr)
 
 wildcard_constraints:
     system=r"[A-Za-z][A-Za-z0-9_-]*",
     seed=r"\d+",
     point=r"G[^_/]+_f[^_/]+",
+
+
+def logged(path, func, *args):
+    """Call ``func(*args)`` with its output and warnings sent to the job's log file."""
+    with open(path, "w") as fh, contextlib.redirect_stdout(fh), contextlib.redirect_stderr(fh):
+        with warnings.catch_warnings():
+            warnings.simplefilter("always")
+            warnings.showwarning = lambda m, c, f, n, file=None, line=None: print(
+                warnings.formatwarning(m, c, f, n, line), file=fh, end="")
+            return func(*args)
 
 
 def run_dir(pt):
@@ -61,10 +81,12 @@ rule pack:
     output:
         data="results/{system}/seed{seed}/pack.data",
         meta="results/{system}/seed{seed}/pack.json",
+    log:
+        "results/{system}/seed{seed}/pack.log",
     params:
         p=lambda w: relax_params(CFG, w.system, int(w.seed)),
     run:
-        stages.pack(params.p, Path(output.data), Path(output.meta))
+        logged(log[0], stages.pack, params.p, Path(output.data), Path(output.meta))
 
 
 rule relax:
@@ -110,10 +132,12 @@ rule analyse:
         rules.vibrate.output,
     output:
         [f"{RUN}/{name}" for name in pipeline.RUN_OUTPUTS],
+    log:
+        f"{RUN}/analyse.log",
     params:
         opts=CFG["analysis"],
     run:
-        pipeline.analyse_run(Path(output[0]).parent, params.opts)
+        logged(log[0], pipeline.analyse_run, Path(output[0]).parent, params.opts)
 
 
 rule aggregate:
@@ -123,9 +147,11 @@ rule aggregate:
         table=report("results/aggregate.csv", category="Tables"),
         corr=report("results/correlations.csv", category="Tables"),
         ensemble=report("results/ensemble.csv", category="Tables"),
+    log:
+        "results/aggregate.log",
     run:
-        pipeline.aggregate([Path(p) for p in input], Path(output.table), Path(output.corr),
-                           Path(output.ensemble))
+        logged(log[0], pipeline.aggregate, [Path(p) for p in input], Path(output.table),
+               Path(output.corr), Path(output.ensemble))
 
 
 rule figures:
@@ -134,7 +160,10 @@ rule figures:
         runs=[f"{run_dir(pt)}/{name}" for pt in POINTS for name in pipeline.RUN_OUTPUTS],
     output:
         [report(p, category="Figures") for p in FIGURES],
+    log:
+        "figures/figures.log",
     params:
         fig=CFG["figures"],
     run:
-        figures.draw_all(Path(input.table), Path("results"), Path("figures"), params.fig)
+        logged(log[0], figures.draw_all, Path(input.table), Path("results"), Path("figures"),
+               params.fig, SKIPPED)

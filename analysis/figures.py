@@ -1,6 +1,8 @@
 """The paper's figures, drawn from the per-run files and the aggregate table.
 
-Which Γ values feed which figure is config (``figures:`` in config.yaml), not code.
+Which Γ values feed which figure is config (``figures:`` in config.yaml, filled from the
+sweep where left out: granwave.config), not code; :func:`skipped` names the figures a
+config leaves with nothing to show.
 """
 
 from __future__ import annotations
@@ -17,8 +19,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from analysis.fields import FIELD_NAMES  # noqa: E402
-from analysis.pipeline import ensemble  # noqa: E402
+from analysis.fields import FIELD_NAMES, bin_edges  # noqa: E402
+from analysis.pipeline import MIN_BINS, ensemble  # noqa: E402
 from granwave.config import point_key  # noqa: E402
 
 FIELD_LABELS = {"Vx": "V_x", "Vy": "V_y", "m": "m", "h": "h",
@@ -209,13 +211,37 @@ FIGURES: dict[str, Callable[[Path, dict[str, Any], pd.DataFrame], plt.Figure]] =
 }
 
 
-def figure_files(folder: str) -> list[str]:
-    """Every file the figures rule writes."""
-    return [f"{folder}/{stem}.{ext}" for stem in FIGURES for ext in ("pdf", "png")]
+def skipped(cfg: dict[str, Any]) -> dict[str, str]:
+    """The figures a config leaves with nothing to show, and why: {stem: reason}.
+
+    The correlation table needs a Γ of the figure system at most
+    ``analysis.correlation_max_gamma`` and at least ``pipeline.MIN_BINS`` x bins.
+    """
+    opts, analysis = cfg["figures"], cfg["analysis"]
+    sysc = cfg["systems"][opts["system"]]
+    n_bins, _ = bin_edges(sysc["W"], analysis["bin_width"])
+    out = {}
+    if n_bins < MIN_BINS:
+        out["fig8_correlations"] = (f"system '{opts['system']}' has {n_bins} bins of "
+                                    f"analysis.bin_width across W = {sysc['W']:g} cm; field "
+                                    f"correlations need {MIN_BINS}")
+    elif min(sysc["Gamma"]) > analysis["correlation_max_gamma"]:
+        out["fig8_correlations"] = (f"no Γ of system '{opts['system']}' is at most "
+                                    f"analysis.correlation_max_gamma = "
+                                    f"{analysis['correlation_max_gamma']:g}")
+    return out
 
 
-def draw_all(table_csv: Path, results: Path, out: Path, opts: dict[str, Any]) -> None:
-    """Draw every figure of :data:`FIGURES` into ``out``."""
+def figure_files(folder: str, skip: dict[str, str] | None = None) -> list[str]:
+    """Every file the figures rule writes (the figures of ``skip`` left out)."""
+    return [f"{folder}/{stem}.{ext}" for stem in FIGURES if stem not in (skip or {})
+            for ext in ("pdf", "png")]
+
+
+def draw_all(table_csv: Path, results: Path, out: Path, opts: dict[str, Any],
+             skip: dict[str, str] | None = None) -> None:
+    """Draw every figure of :data:`FIGURES` into ``out``, except those of ``skip``."""
     table = pd.read_csv(table_csv)
     for stem, draw in FIGURES.items():
-        _save(draw(results, opts, table), out, stem)
+        if stem not in (skip or {}):
+            _save(draw(results, opts, table), out, stem)

@@ -7,7 +7,6 @@ gzip text dump (the default, faster: bench/readers.py) and MDAnalysis's ``LAMMPS
 
 from __future__ import annotations
 
-import gzip
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -15,14 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from decks.stages import SERIES_COLUMNS
+from granwave.formats import DUMP_COLUMNS, SERIES_COLUMNS, DumpError, iter_tables
 
-#: Per-atom columns the vibrate deck dumps (templates/vibrate.lmp.j2), in order.
-DUMP_COLUMNS = ("id", "radius", "mass", "x", "y", "z", "vx", "vy", "vz")
-
-
-class DumpError(ValueError):
-    """A dump that cannot be read as the vibrate deck writes it."""
+__all__ = ["DUMP_COLUMNS", "SERIES_COLUMNS", "DumpError", "Frame", "iter_frames",
+           "iter_frames_mdanalysis", "iter_tables", "read_series"]
 
 
 @dataclass(frozen=True)
@@ -61,37 +56,6 @@ def _frame(step: int, box: list[float], table: np.ndarray) -> Frame:
     col = {name: table[:, i] for i, name in enumerate(DUMP_COLUMNS)}
     return Frame(step, (box[0], box[1], box[2], box[3]), col["radius"], col["mass"],
                  col["x"], col["y"], col["vx"], col["vy"])
-
-
-def iter_tables(path: str | Path) -> Iterator[tuple[int, list[float], tuple[str, ...], np.ndarray]]:
-    """Stream (step, [xlo, xhi, ylo, yhi], column names, table) from a LAMMPS text dump.
-
-    Plain or gzip. A truncated last frame (a killed run) is dropped with a warning; a
-    malformed frame anywhere else raises :class:`DumpError`.
-    """
-    opener = gzip.open if str(path).endswith(".gz") else open
-    with opener(path, "rb") as fh:
-        while True:
-            head = [fh.readline() for _ in range(9)]
-            if not head[0]:
-                return
-            try:
-                if head[0].strip() != b"ITEM: TIMESTEP":
-                    raise DumpError(f"{path}: expected 'ITEM: TIMESTEP', got {head[0][:40]!r}")
-                step = int(head[1])
-                n = int(head[3])
-                box = [float(v) for ln in head[5:7] for v in ln.split()[:2]]
-                names = tuple(head[8].decode().split()[2:])
-                block = b"".join(fh.readline() for _ in range(n))
-                table = np.array(block.split(), dtype=float)
-                if table.size != n * len(names):
-                    raise DumpError(f"{path}: frame at step {step} is truncated")
-            except (ValueError, IndexError, EOFError, gzip.BadGzipFile) as err:
-                if fh.peek(1):
-                    raise DumpError(f"{path}: malformed frame: {err}") from err
-                warnings.warn(f"{path}: dropped a truncated last frame ({err})", stacklevel=2)
-                return
-            yield step, box, names, table.reshape(n, len(names))
 
 
 def iter_frames(path: str | Path) -> Iterator[Frame]:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import shutil
+import signal
 import subprocess
 import sys
 import time
@@ -13,6 +14,19 @@ from pathlib import Path
 
 class EngineError(RuntimeError):
     """The engine failed, blew up, lost atoms or wrote non-finite numbers; names the log."""
+
+
+class EngineInterrupted(RuntimeError):
+    """The engine was stopped by a signal (Ctrl-C, a scheduler's kill): the run did not
+    fail, it was cut short. Its partial outputs are marked incomplete; rerunning the
+    workflow (``snakemake``) runs it again, from its last checkpoint if it has one."""
+
+
+def _signal_name(number: int) -> str:
+    try:
+        return signal.Signals(number).name
+    except ValueError:
+        return f"signal {number}"
 
 
 @dataclass(frozen=True)
@@ -72,7 +86,7 @@ def mark_incomplete(products: list[Path]) -> None:
 
 def run_engine(
     deck: Path, log: Path, expected_atoms: int, products: list[Path], ranks: int = 1,
-    engine: str = "lammps", keep: bool = False,
+    engine: str = "lammps", keep: bool = False, resumable: bool = False,
 ) -> EngineRun:
     """Run ``engine`` on ``deck`` in the deck's directory, writing the engine log to ``log``.
 
@@ -85,6 +99,11 @@ def run_engine(
         did not finish, or a final atom count other than ``expected_atoms``. ``products``
         are then renamed to ``*.incomplete``. They are removed before the run unless
         ``keep`` (a resumed run appends to them).
+    EngineInterrupted
+        When the engine was ended by a signal, or this process got Ctrl-C while it ran
+        (the engine, in the same process group, gets it too). ``products`` are renamed to
+        ``*.incomplete``, unless ``resumable``: the caller wrote them under partial names
+        and resumes them from a checkpoint.
     """
     workdir = deck.parent
     log = log.resolve()
@@ -97,10 +116,22 @@ def run_engine(
     if engine == "lammps":
         cmd.append("-nocite")
     start = time.perf_counter()
-    with stdout.open("w") as out:
-        proc = subprocess.run(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
-                              check=False)
+    def interrupted(how: str) -> EngineInterrupted:
+        if not resumable:
+            mark_incomplete(products)
+        return EngineInterrupted(f"{engine} run of {deck} interrupted ({how}): not a failure; "
+                                 f"run the workflow again to redo it\n  engine log: {log}")
+
+    try:
+        with stdout.open("w") as out:
+            proc = subprocess.run(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
+                                  check=False)
+    except KeyboardInterrupt:  # subprocess.run has already stopped the engine
+        raise interrupted("Ctrl-C") from None
     wall = time.perf_counter() - start
+    if proc.returncode < 0 or proc.returncode in (128 + signal.SIGINT, 128 + signal.SIGTERM):
+        number = -proc.returncode if proc.returncode < 0 else proc.returncode - 128
+        raise interrupted(f"stopped by {_signal_name(number)}")
     text = log.read_text(errors="replace") if log.exists() else ""
     version, errors, loops = parse_log(text)
     problem = None

@@ -9,6 +9,7 @@ from __future__ import annotations
 import gzip
 import json
 import math
+import os
 import shutil
 import time
 from pathlib import Path
@@ -20,12 +21,8 @@ from decks import pack as packing
 from decks.engine import EngineError, mark_incomplete, run_engine
 from decks.render import render
 from granwave.config import mean_disk_area
+from granwave.formats import SERIES_COLUMNS, iter_tables, write_dump_frame
 
-#: Columns of the vibrate deck's time series file, in order (see templates/vibrate.lmp.j2).
-SERIES_COLUMNS = (
-    "step", "t", "U", "Vy", "p", "y_plate", "v_plate", "com_x", "com_y", "ke", "erot",
-    "plate_overlap",
-)
 #: Steps between checks of the blow-up guard.
 GUARD_EVERY = 1000
 #: Deck templates and the deck file suffix of each engine.
@@ -63,6 +60,12 @@ def max_speed(params: dict[str, Any]) -> float:
     return params["guards"]["max_speed_factor"] * scale
 
 
+def _relative(path: Path, workdir: Path) -> str:
+    """``path`` relative to the run folder ``workdir``, as the deck refers to it: a results
+    folder moved or copied with its layout can be rerun by hand (``lmp -in vibrate.lmp``)."""
+    return os.path.relpath(Path(path).resolve(), Path(workdir).resolve())
+
+
 def _deck_context(params: dict[str, Any]) -> dict[str, Any]:
     return {
         **params,
@@ -93,7 +96,7 @@ def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, A
     restart = workdir / "relax.restart"
     deck.write_text(render(DECKS[engine]["relax"], {
         **_deck_context(params),
-        "data_file": str(Path(data_file).resolve()),
+        "data_file": _relative(data_file, workdir),
         "restart_file": restart.name,
     }))
     run = run_engine(deck, workdir / "relax.log", params["N"], [restart],
@@ -147,8 +150,6 @@ def _checkpoint(workdir: Path, params: dict[str, Any]) -> tuple[int, Path] | Non
 def _truncate_outputs(series: Path, dump: Path, step: int) -> None:
     """Drop the partial outputs' rows and frames from ``step`` on (the resumed run writes
     them again), so that every step appears once."""
-    from analysis.readers import iter_tables  # the analysis owns dump parsing
-
     kept = [ln for ln in series.read_text().splitlines(keepends=True)
             if ln.startswith("#") or int(ln.split()[0]) < step]
     series.write_text("".join(kept))
@@ -157,11 +158,7 @@ def _truncate_outputs(series: Path, dump: Path, step: int) -> None:
         for frame_step, box, names, table in iter_tables(dump):
             if frame_step >= step:
                 break
-            out.write(f"ITEM: TIMESTEP\n{frame_step}\nITEM: NUMBER OF ATOMS\n{len(table)}\n"
-                      f"ITEM: BOX BOUNDS pp fm pp\n{box[0]:.16e} {box[1]:.16e}\n"
-                      f"{box[2]:.16e} {box[3]:.16e}\n-5e-01 5e-01\n"
-                      f"ITEM: ATOMS {' '.join(names)}\n")
-            np.savetxt(out, table, fmt=["%d", *["%.8g"] * (len(names) - 1)])
+            write_dump_frame(out, frame_step, box, names, table)
     tmp.replace(dump)
 
 
@@ -201,7 +198,7 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     deck = (workdir / "vibrate").with_suffix(DECKS[engine]["suffix"])
     deck.write_text(render(DECKS[engine]["vibrate"], {
         **_deck_context(params),
-        "restart_file": str(Path(restart).resolve()),
+        "restart_file": _relative(restart, workdir),
         "series_file": series_part.name,
         "dump_file": dump_part.name,
         "thermo_every": params["steps_per_period"],
@@ -212,7 +209,8 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
         final.unlink(missing_ok=True)
     start = time.perf_counter()
     run = run_engine(deck, log, params["N"], [series_part, dump_part],
-                     params["engine"]["mpi_ranks"], engine, keep=resume is not None)
+                     params["engine"]["mpi_ranks"], engine, keep=resume is not None,
+                     resumable=bool(params.get("checkpoint_every")))
     series = np.loadtxt(series_part, comments="#", ndmin=2)
     try:
         check_series(series, params, log)

@@ -30,7 +30,7 @@ def run_disks(
     Returns ``t`` (s, shape (frames,)) and each of :data:`COLUMNS` with shape
     (frames, disks).
     """
-    from analysis.readers import iter_tables  # the analysis owns dump parsing
+    from granwave.formats import iter_tables
 
     workdir.mkdir(parents=True, exist_ok=True)
     engine = params["engine"]["name"]

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import math
+import re
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -25,6 +26,19 @@ FRONT_PATH = Path(__file__).resolve().parent.parent / "bench" / "results" / "tim
 
 #: Random sequential insertion of disks jams near area fraction 0.547; stay clearly below.
 MAX_PACK_FRACTION = 0.45
+#: A vibration period must last at least this many mean disk–plate contacts: the pile's
+#: impacts are short events of the drive (the bouncing-ball picture the analysis relies
+#: on), so the plate's phase may advance by at most 2π/10 during one contact. With the
+#: paper's contact law (5.2e-4 s) this allows f up to 190 Hz.
+MIN_CONTACTS_PER_PERIOD = 10
+#: The in-engine series must sample a mean disk–plate contact at least this often, so that
+#: p(t) resolves each impact's force peak (the default 5e-5 s gives 10 samples).
+MIN_SERIES_PER_CONTACT = 4
+#: The impact speed of a disk on the plate is estimated as this many times the plate's
+#: peak speed 2πAf: the pile leaves the plate at most at 2πAf upwards and, its flight
+#: being close to symmetric, comes back down at about that speed while the plate rises at
+#: up to 2πAf to meet it.
+IMPACT_SPEED_FACTOR = 2.0
 
 
 class ConfigError(ValueError):
@@ -45,8 +59,22 @@ def _key(path) -> str:
     return ".".join(str(p) for p in path) or "<top level>"
 
 
-def _describe(error: jsonschema.ValidationError) -> str:
-    """One line per schema violation: the dotted key, the value, what was expected."""
+#: What the top level of a config must name, with an example.
+NO_SYSTEMS = ("config key 'systems' is missing: a config names at least one system, e.g. "
+              "systems: {main: {W: 16.0, N: 800, Gamma: [2.0, 3.0], f: [10.0]}}")
+
+
+def _describe(error: jsonschema.ValidationError, texts: dict[tuple, str] | None = None) -> str:
+    """One line per schema violation: the dotted key, the value, what was expected.
+
+    ``texts``: the original text of values read as numbers (see :func:`_coerce_numbers`).
+    """
+    where = tuple(error.absolute_path)
+    if texts and where in texts:
+        return (f"config key '{_key(where)}' = {texts[where]!r} (read as the number "
+                f"{error.instance!r}): {error.message}")
+    if error.validator == "required" and not where and "'systems'" in error.message:
+        return NO_SYSTEMS
     if error.validator == "additionalProperties":
         allowed = sorted(error.schema.get("properties", {}))
         extra = sorted(set(error.instance) - set(allowed))
@@ -62,6 +90,72 @@ def _describe(error: jsonschema.ValidationError) -> str:
             "has duplicate entries"
         )
     return f"config key '{_key(error.absolute_path)}' = {error.instance!r}: {error.message}"
+
+
+class _Yaml12Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading ``1e-6`` and ``1e6`` as numbers (YAML 1.2) where
+    YAML 1.1 reads them as text."""
+
+
+_Yaml12Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
+def yaml_value(text: str) -> Any:
+    """``text`` typed as a YAML value (number, bool, null, list, mapping or string)."""
+    try:
+        return yaml.load(text, Loader=_Yaml12Loader)  # noqa: S506 (a SafeLoader subclass)
+    except yaml.YAMLError:
+        return text
+
+
+def _wants(node_schema: dict[str, Any]) -> set[str]:
+    kind = node_schema.get("type", [])
+    return {kind} if isinstance(kind, str) else set(kind)
+
+
+def _coerce_numbers(node: Any, node_schema: dict[str, Any], path: tuple,
+                    texts: dict[tuple, str]) -> Any:
+    """``node`` with numbers written as text (``"1e-6"``: YAML 1.1 reads ``1e-6`` and
+    ``1e6`` as strings) turned into numbers where the schema wants one; an integral value
+    becomes an int where the schema wants an integer. ``texts`` records the original text
+    of each converted value (by path) for the error messages."""
+    wants = _wants(node_schema)
+    if isinstance(node, str) and wants & {"number", "integer"}:
+        try:
+            value = float(node.strip().replace("_", ""))
+        except ValueError:
+            return node
+        texts[path] = node
+        if "integer" in wants and value.is_integer():
+            return int(value)
+        return value
+    if isinstance(node, dict):
+        props = node_schema.get("properties", {})
+        extra = node_schema.get("additionalProperties")
+        out = {}
+        for key, value in node.items():
+            sub = props.get(key, extra if isinstance(extra, dict) else {})
+            out[key] = _coerce_numbers(value, sub, (*path, key), texts)
+        return out
+    if isinstance(node, list) and isinstance(node_schema.get("items"), dict):
+        return [_coerce_numbers(v, node_schema["items"], (*path, i), texts)
+                for i, v in enumerate(node)]
+    return node
+
+
+def _non_finite(node: Any, path: tuple = ()) -> list[tuple]:
+    """Paths of every NaN or infinite number in ``node`` (YAML .nan, .inf)."""
+    if isinstance(node, float) and not math.isfinite(node):
+        return [path]
+    if isinstance(node, dict):
+        return [p for k, v in node.items() for p in _non_finite(v, (*path, k))]
+    if isinstance(node, list):
+        return [p for i, v in enumerate(node) for p in _non_finite(v, (*path, i))]
+    return []
 
 
 def _fill_defaults(node: Any, node_schema: dict[str, Any]) -> None:
@@ -208,6 +302,17 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
     if eng["name"] == "liggghts" and eng["mpi_ranks"] != 1:
         problems.append(f"config key 'engine.mpi_ranks' = {eng['mpi_ranks']!r}: the liggghts "
                         "engine runs on one rank")
+    problems += _period_problems(cfg)
+    problems += _impact_problems(cfg)
+    width = cfg["analysis"]["bin_width"]
+    for name, sysc in cfg["systems"].items():
+        if width > sysc["W"]:
+            problems.append(
+                f"config key 'analysis.bin_width' = {width!r} is wider than the box of system "
+                f"'{name}' (W = {sysc['W']!r} cm): its fields would be one bin; use a bin "
+                f"width of at most W (the default {_default('analysis', 'bin_width')} cm is "
+                "two mean diameters)"
+            )
     fig = cfg["figures"]
     if fig["system"] not in cfg["systems"]:
         problems.append(
@@ -216,15 +321,213 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
         )
     else:
         swept = cfg["systems"][fig["system"]]["Gamma"]
-        for key in ("U_t_gammas", "U_a_gammas", "c_t_gammas", "spacetime_gamma"):
+        for key in FIGURE_GAMMAS:
             wanted = fig[key] if isinstance(fig[key], list) else [fig[key]]
             missing = [g for g in wanted if g not in swept]
             if missing:
                 problems.append(
                     f"config key 'figures.{key}' = {fig[key]!r}: {missing!r} not in "
-                    f"systems.{fig['system']}.Gamma"
+                    f"systems.{fig['system']}.Gamma = {swept!r} (leave the key out to use "
+                    "the nearest swept Γ)"
                 )
     return problems
+
+
+def _default(*path: str) -> Any:
+    node = schema()
+    for key in path:
+        node = node["properties"][key]
+    return node["default"]
+
+
+def mean_disk_mass(particles: dict[str, Any]) -> float:
+    """<m> (g) of a disk: ρ <π a²>."""
+    return particles["areal_density"] * mean_disk_area(particles)
+
+
+def plate_contact(cfg: dict[str, Any]) -> float:
+    """Duration (s) of a mean disk's contact with the plate (m_e = <m>): 5.2e-4 s with the
+    paper's contact law."""
+    c = cfg["contact"]
+    return physics.contact_time(c["k_n"], c["gamma_n"], mean_disk_mass(cfg["particles"]))
+
+
+def _period_problems(cfg: dict[str, Any]) -> list[str]:
+    """Each vibration period resolved by the contacts, the series and the dumps."""
+    try:
+        contact = plate_contact(cfg)
+    except ValueError:
+        return []  # an overdamped contact is reported with contact.gamma_n
+    problems: list[str] = []
+    dt, vib = cfg["timestep"], cfg["vibrate"]
+    need = MIN_CONTACTS_PER_PERIOD * contact
+    for name, sysc in cfg["systems"].items():
+        too_fast = [f for f in sysc["f"] if 1.0 / f < need]
+        if too_fast:
+            problems.append(
+                f"config key 'systems.{name}.f' = {sysc['f']!r}: {too_fast!r} Hz give periods "
+                f"of {1.0 / max(too_fast):.3g} s ({round(1.0 / (max(too_fast) * dt))} steps), "
+                f"shorter than {MIN_CONTACTS_PER_PERIOD} mean disk–plate contacts "
+                f"({MIN_CONTACTS_PER_PERIOD} x {contact:.3g} s): the plate would move during "
+                f"an impact; use f <= {1.0 / need:.4g} Hz"
+            )
+    f_max = max(f for sysc in cfg["systems"].values() for f in sysc["f"])
+    steps = round(1.0 / (f_max * dt))
+    if vib["dumps_per_period"] > steps:
+        problems.append(
+            f"config key 'vibrate.dumps_per_period' = {vib['dumps_per_period']!r} exceeds the "
+            f"{steps} steps of a period at f = {f_max:g} Hz and timestep = {dt:g} s: at most "
+            "one snapshot per step"
+        )
+    if vib["series_interval"] > contact / MIN_SERIES_PER_CONTACT:
+        problems.append(
+            f"config key 'vibrate.series_interval' = {vib['series_interval']!r} s samples a "
+            f"mean disk–plate contact ({contact:.3g} s) fewer than {MIN_SERIES_PER_CONTACT} "
+            f"times: p(t) would miss impacts; use at most {contact / MIN_SERIES_PER_CONTACT:.3g}"
+            " s"
+        )
+    if vib["periods"] < 1:
+        problems.append(
+            f"config key 'vibrate.periods' = {vib['periods']!r} is less than one period: "
+            "collisions, snapshots per period and the strobe need at least one"
+        )
+    return problems
+
+
+def max_gamma_for_overlap(cfg: dict[str, Any], f: float) -> float:
+    """Largest Γ at ``f`` (Hz) whose estimated impact overlap stays within the guard.
+
+    A mean disk (mass <m>, radius <a>) hitting the plate at speed v sinks in by about
+    v sqrt(<m>/k_n) (an undamped spring; damping only shortens it), with v at most
+    :data:`IMPACT_SPEED_FACTOR` × 2πAf = factor × Γ g / (2πf). The guard
+    ``guards.max_overlap_fraction`` bounds the overlap in radii.
+    """
+    p = cfg["particles"]
+    squeeze = math.sqrt(mean_disk_mass(p) / cfg["contact"]["k_n"])  # s
+    v_max = cfg["guards"]["max_overlap_fraction"] * p["radius_mean"] / squeeze
+    return v_max / IMPACT_SPEED_FACTOR * 2.0 * math.pi * f / cfg["gravity"]
+
+
+def _impact_problems(cfg: dict[str, Any]) -> list[str]:
+    """Γ values whose impacts would press a disk through the plate (the overlap guard)."""
+    problems: list[str] = []
+    p, guard = cfg["particles"], cfg["guards"]["max_overlap_fraction"]
+    squeeze = math.sqrt(mean_disk_mass(p) / cfg["contact"]["k_n"])
+    for name, sysc in cfg["systems"].items():
+        for f in sysc["f"]:
+            limit = max_gamma_for_overlap(cfg, f)
+            bad = [g for g in sysc["Gamma"] if g > limit]
+            if not bad:
+                continue
+            g = max(bad)
+            v0 = physics.peak_plate_speed(physics.plate_amplitude(g, f, cfg["gravity"]), f)
+            depth = IMPACT_SPEED_FACTOR * v0 * squeeze
+            problems.append(
+                f"config key 'systems.{name}.Gamma' = {sysc['Gamma']!r}: at Γ = {g:g}, "
+                f"f = {f:g} Hz the plate's peak speed 2πAf is {v0:.3g} cm/s and a mean disk "
+                f"landing at up to {IMPACT_SPEED_FACTOR:g}x that sinks about "
+                f"{depth:.3g} cm = {depth / p['radius_mean']:.3g} radii into the plate "
+                f"(v sqrt(m/k_n)) > guards.max_overlap_fraction = {guard:g}: use Γ <= "
+                f"{limit:.3g} at this f (or raise guards.max_overlap_fraction)"
+            )
+    return problems
+
+
+#: The figure keys that name Γ values of the figure system.
+FIGURE_GAMMAS = ("U_t_gammas", "U_a_gammas", "c_t_gammas", "spacetime_gamma")
+
+
+def nearest(wanted: list[float], available: list[float]) -> list[float]:
+    """The value of ``available`` nearest each of ``wanted`` (the lower one on a tie),
+    without repeats, in the order of ``wanted``."""
+    out: list[float] = []
+    for w in wanted:
+        best = min(sorted(available), key=lambda a: abs(a - w))
+        if best not in out:
+            out.append(best)
+    return out
+
+
+def _resolve_figures(cfg: dict[str, Any], explicit: set[str]) -> None:
+    """Fill the figure choices the user left out from the sweep: the first system, and the
+    swept Γ nearest each of the schema's (the paper's) values."""
+    fig = cfg["figures"]
+    if fig["system"] is None:
+        fig["system"] = next(iter(cfg["systems"]))
+    if fig["system"] not in cfg["systems"]:
+        return  # reported by _semantic_problems
+    swept = cfg["systems"][fig["system"]]["Gamma"]
+    for key in FIGURE_GAMMAS:
+        if key in explicit:
+            continue
+        if isinstance(fig[key], list):
+            fig[key] = nearest(fig[key], swept)
+        else:
+            fig[key] = nearest([fig[key]], swept)[0]
+
+
+def cores_warning(cfg: dict[str, Any], cores: int | None) -> str | None:
+    """A warning when an engine job asks for more MPI ranks than Snakemake has cores
+    (each such job then waits for cores it cannot get, or oversubscribes them)."""
+    ranks = cfg["engine"]["mpi_ranks"]
+    if cores is None or ranks <= cores:
+        return None
+    return (f"granwave: engine.mpi_ranks = {ranks} exceeds the {cores} cores Snakemake was "
+            f"given (--cores {cores}): each engine job is scaled down to {cores} threads by "
+            f"Snakemake while mpirun still starts {ranks} ranks; set engine.mpi_ranks <= "
+            f"{cores} or give more cores")
+
+
+def _merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
+    """``over`` laid on ``base``: mappings merge key by key, anything else replaces."""
+    out = dict(base)
+    for key, value in over.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = _merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def _typed(value: Any) -> Any:
+    """A ``--config`` value with its text leaves typed as YAML (Snakemake leaves nested
+    values as text: ``vibrate={periods: 5}`` arrives as {'periods': '5'})."""
+    if isinstance(value, str):
+        return yaml_value(value)
+    if isinstance(value, dict):
+        return {k: _typed(v) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_typed(v) for v in value]
+    return value
+
+
+def layered_config(files: list[str | Path], overrides: dict[str, Any] | None) -> dict[str, Any]:
+    """The raw config of a Snakemake call: ``files`` (``--configfile``, else config.yaml)
+    merged in order, then the ``--config`` overrides on top, their values typed as YAML.
+
+    Raises
+    ------
+    ConfigError
+        If the result names no systems.
+    """
+    raw: dict[str, Any] = {}
+    for path in files:
+        loaded = yaml.safe_load(Path(path).read_text()) or {}
+        if not isinstance(loaded, dict):
+            raise ConfigError([f"{path}: a config is a mapping of keys to values"])
+        raw = _merge(raw, loaded)
+    raw = _merge(raw, _typed(dict(overrides or {})))
+    if "systems" not in raw:
+        names = ", ".join(str(p) for p in files) or "no config file"
+        raise ConfigError([f"{NO_SYSTEMS} (read: {names}"
+                           f"{' and --config ' + ', '.join(overrides) if overrides else ''})"])
+    return raw
+
+
+def _get(node: Any, path: tuple) -> Any:
+    for key in path:
+        node = node[key]
+    return node
 
 
 def load_config(source: dict[str, Any] | str | Path) -> dict[str, Any]:
@@ -239,12 +542,23 @@ def load_config(source: dict[str, Any] | str | Path) -> dict[str, Any]:
         raw = yaml.safe_load(Path(source).read_text()) or {}
     else:
         raw = copy.deepcopy(dict(source))
+    if not isinstance(raw, dict):
+        raise ConfigError([f"a config is a mapping of keys to values, not {raw!r}"])
+    texts: dict[tuple, str] = {}
+    raw = _coerce_numbers(raw, schema(), (), texts)
+    bad_numbers = _non_finite(raw)
+    problems = [f"config key '{_key(p)}' = {texts.get(p, _get(raw, p))!r} is not a finite "
+                "number (.nan, .inf): every number must be finite" for p in bad_numbers]
     validator = jsonschema.Draft202012Validator(schema())
     errors = sorted(validator.iter_errors(raw), key=lambda e: list(map(str, e.absolute_path)))
-    if errors:
-        raise ConfigError([_describe(e) for e in errors])
+    problems += [_describe(e, texts) for e in errors
+                 if tuple(e.absolute_path) not in bad_numbers]
+    if problems:
+        raise ConfigError(problems)
     explicit_dt = "timestep" in raw
+    explicit_figures = set(raw.get("figures", {}))
     _fill_defaults(raw, schema())
+    _resolve_figures(raw, explicit_figures)
     if raw["accuracy"] is not None:
         if explicit_dt:
             raise ConfigError([f"config keys 'timestep' = {raw['timestep']!r} and 'accuracy' = "

@@ -5,6 +5,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: granwave configuration
 type: object
 additionalProperties: false
+required: [systems]
 properties:
   particles:
     type: object
@@ -316,11 +317,15 @@ properties:
     type: object
     additionalProperties: false
     default: {}
+    description: >
+      Which runs the paper's figures show. A key left out is taken from the sweep: the
+      first system, and for each Γ below the swept Γ nearest the paper's value (repeats
+      dropped). A key that is set must name swept values.
     properties:
       system:
-        description: Which system the paper's figures are drawn from.
-        type: string
-        default: main
+        description: Which system the paper's figures are drawn from (null - the first).
+        type: [string, "null"]
+        default: null
       U_t_gammas:
         description: Γ values of Fig. 1 (U(t), p(t)); each curve is offset for clarity.
         type: array
