@@ -75,15 +75,31 @@ def test_killed_run_resumes_from_its_last_checkpoint(relaxed, tmp_path):
     frames = [f.step for f in iter_frames(run / "dump.lammpstrj.gz")]
     assert frames == list(range(0, params["steps"] + 1, params["dump_every"]))
 
-    # the same run without interruption: identical up to the checkpoint
-    ref = tmp_path / "ref"
+    # the same run without interruption, twice: the engine is deterministic on one rank,
+    # so the rerun agrees with it row by row up to a horizon (here: the whole run)
+    ref, rerun = tmp_path / "ref", tmp_path / "rerun"
     stages.vibrate(params, relaxed, ref)
-    r = read_series(ref / "series.txt")
-    before = s["step"] <= last
-    for name in ("com_y", "p", "U"):
-        np.testing.assert_array_equal(s[name][before], r[name][before])
-    # after it, the restart reproduces the trajectory to the precision of the restart
-    # file (exact doubles) up to neighbour-list timing; the mean speed agrees to 30 %
-    assert s["U"][~before].mean() == pytest.approx(r["U"][~before].mean(), rel=0.3)
+    stages.vibrate(params, relaxed, rerun)
+    r, r2 = read_series(ref / "series.txt"), read_series(rerun / "series.txt")
+    columns = ("t", "y_plate", "com_y", "U")
+    differs = np.zeros(len(r["t"]), bool)
+    for name in columns:
+        differs |= r[name] != r2[name]
+    horizon = int(np.argmax(differs)) if differs.any() else len(r["t"])
+    start = int(np.searchsorted(s["step"], last))
+    # the resumed run continues the same trajectory: equal before the checkpoint, and
+    # after it to the series' 10 digits for half a period (measured here: bitwise for
+    # 1.1 periods, until the restart's rebuilt neighbour lists change the summation order
+    # and chaos amplifies it), within the rerun's horizon. A restarted plate-frame gravity
+    # phase (a π shift at 1.5 periods) moves com_y by 7e-6 cm in the first row after it.
+    window = int(0.5 * params["steps_per_period"] / every)
+    end = start + window
+    assert horizon >= end, f"the uninterrupted run's own rerun differs from row {horizon}"
+    for name in columns:
+        np.testing.assert_array_equal(s[name][:start], r[name][:start], err_msg=name)
+        np.testing.assert_allclose(s[name][start:end], r[name][start:end], rtol=1e-8,
+                                   atol=1e-12, err_msg=f"{name} after the checkpoint")
+    # beyond, the trajectories part (chaos) but keep the same statistics
+    assert s["U"][end:].mean() == pytest.approx(r["U"][end:].mean(), rel=0.3)
     with gzip.open(run / "dump.lammpstrj.gz", "rt") as fh:
         assert fh.read().count("ITEM: TIMESTEP") == len(frames)
