@@ -5,11 +5,17 @@ from __future__ import annotations
 import copy
 
 import pytest
+import yaml
 
+from analysis.figures import figure_files, skipped
 from granwave import physics
 from granwave.config import (
+    NO_SYSTEMS,
     ConfigError,
+    cores_warning,
+    layered_config,
     load_config,
+    nearest,
     point_key,
     points,
     relax_params,
@@ -80,6 +86,31 @@ BAD = [
     ("figures.U_t_gammas", [2.5], ["figures.U_t_gammas", "2.5"]),
     ("figures.spacetime_gamma", 7.0, ["figures.spacetime_gamma", "7.0"]),
     ("analysis.bin_width", 0, ["analysis.bin_width", "0"]),
+    # non-finite numbers (YAML .nan / .inf pass jsonschema's number checks)
+    ("systems.tiny.Gamma", [float("nan")], ["systems.tiny.Gamma.0", "nan", "not a finite"]),
+    ("systems.tiny.Gamma", [float("inf")], ["systems.tiny.Gamma.0", "inf", "not a finite"]),
+    ("contact.k_n", float("inf"), ["contact.k_n", "inf", "not a finite"]),
+    ("guards.max_speed_factor", float("nan"), ["guards.max_speed_factor", "not a finite"]),
+    # a period the contacts, the series or the dumps do not resolve
+    ("systems.tiny.f", [100000], ["systems.tiny.f", "100000", "20 steps",
+                                  "10 mean disk–plate contacts", "f <= 191.6 Hz"]),
+    ("systems.tiny.f", [10.0, 400.0], ["systems.tiny.f", "[400.0] Hz", "f <= 191.6 Hz"]),
+    ("vibrate.dumps_per_period", 300000, ["vibrate.dumps_per_period", "300000",
+                                          "200000 steps of a period"]),
+    ("vibrate.series_interval", 0.001, ["vibrate.series_interval", "0.001",
+                                        "fewer than 4 times", "at most 0.000131 s"]),
+    ("vibrate.periods", 0.001, ["vibrate.periods", "0.001", "less than one period"]),
+    # a bin wider than the box
+    ("analysis.bin_width", 100, ["analysis.bin_width", "100", "wider than the box",
+                                 "'tiny' (W = 2.0 cm)"]),
+    # impacts that would press disks through the plate
+    ("systems.tiny.Gamma", [3.0, 1000], ["systems.tiny.Gamma", "Γ = 1000", "1.56e+04 cm/s",
+                                         "39.9 radii", "guards.max_overlap_fraction = 0.75",
+                                         "Γ <= 18.8"]),
+    # numbers written as text that are still bad keep their text
+    ("timestep", "-1e-6", ["timestep", "'-1e-6'", "-1e-06", "less than or equal"]),
+    ("relax.steps", "1.25e1", ["relax.steps", "'1.25e1'", "12.5", "not of type 'integer'"]),
+    ("systems", None, ["systems", "None"]),
 ]
 
 
@@ -158,3 +189,93 @@ def test_accuracy_setting_uses_the_committed_front():
     cfg = load_config(_with("accuracy", 0.02))
     assert cfg["timestep"] == 2e-6
     assert relax_params(cfg, "tiny", 1)["accuracy"] == 0.02
+
+
+def test_a_config_without_systems_is_told_what_to_write():
+    raw = tiny_config()
+    del raw["systems"]
+    with pytest.raises(ConfigError) as err:
+        load_config(raw)
+    assert err.value.problems == [NO_SYSTEMS]
+    assert "systems: {main: {W:" in NO_SYSTEMS
+
+
+@pytest.mark.parametrize("spelling", ["1e-6", "1.0e-6", "1E-6"])
+def test_numbers_in_exponent_form_are_numbers(tmp_path, spelling):
+    """YAML 1.1 (PyYAML) reads 1e-6 and 1e6 as text; the schema wants numbers there."""
+    path = tmp_path / "c.yaml"
+    raw = tiny_config(relax={"steps": 300000}, vibrate={"periods": 1.0})
+    text = yaml.safe_dump(raw) + f"timestep: {spelling}\n"
+    path.write_text(text.replace("steps: 300000", "steps: 3e5"))
+    read = yaml.safe_load(path.read_text())
+    assert isinstance(read["relax"]["steps"], str)  # what PyYAML (YAML 1.1) makes of 3e5
+    cfg = load_config(path)
+    assert cfg["timestep"] == 1e-6 and isinstance(cfg["timestep"], float)
+    assert cfg["relax"]["steps"] == 300000 and isinstance(cfg["relax"]["steps"], int)
+    assert load_config(tiny_config(relax={"steps": "1e6"}))["relax"]["steps"] == 1_000_000
+    assert load_config(tiny_config(relax={"steps": "1.0e+6"}))["relax"]["steps"] == 1_000_000
+
+
+def test_figures_default_to_the_sweep():
+    raw = tiny_config()
+    del raw["figures"]
+    raw["systems"] = {"strip": {"W": 2.0, "N": 40, "Gamma": [2.0, 3.0], "f": [10.0]}}
+    fig = load_config(raw)["figures"]
+    # the first system; the swept Γ nearest the paper's 2, 3 / 3 / 2, 3, 4
+    assert fig["system"] == "strip"
+    assert fig["U_t_gammas"] == [2.0, 3.0] and fig["spacetime_gamma"] == 3.0
+    assert fig["U_a_gammas"] == [2.0, 3.0] and fig["c_t_gammas"] == [2.0, 3.0]
+    raw["systems"]["strip"]["Gamma"] = [2.6, 5.0]
+    fig = load_config(raw)["figures"]
+    assert fig["U_t_gammas"] == [2.6] and fig["spacetime_gamma"] == 2.6
+    assert fig["U_a_gammas"] == [2.6, 5.0]
+    # what the user writes is kept, and checked against the sweep
+    raw["figures"] = {"U_a_gammas": [5.0]}
+    assert load_config(raw)["figures"]["U_a_gammas"] == [5.0]
+    raw["figures"] = {"spacetime_gamma": 3.0}
+    with pytest.raises(ConfigError, match=r"figures.spacetime_gamma.*leave the key out"):
+        load_config(raw)
+    assert nearest([2.0, 3.0, 4.0], [3.0]) == [3.0]
+    assert nearest([2.5], [2.0, 3.0]) == [2.0]  # a tie takes the lower
+
+
+def test_a_figure_with_nothing_to_show_is_skipped():
+    raw = tiny_config(systems={"tube": {"W": 1.0, "N": 30, "Gamma": [3.0], "f": [10.0]}})
+    del raw["figures"]
+    cfg = load_config(raw)
+    skip = skipped(cfg)
+    assert list(skip) == ["fig8_correlations"] and "2 bins" in skip["fig8_correlations"]
+    files = figure_files("figures", skip)
+    assert "figures/fig8_correlations.png" not in files and "figures/fig1_U_t.png" in files
+    raw["systems"] = {"wide": {"W": 4.0, "N": 80, "Gamma": [5.0, 6.0], "f": [10.0]}}
+    skip = skipped(load_config(raw))
+    assert "correlation_max_gamma = 4" in skip["fig8_correlations"]
+    assert skipped(load_config(tiny_config())) == {}
+
+
+def test_mpi_ranks_above_the_cores_warn_with_both_numbers():
+    cfg = load_config(tiny_config(engine={"mpi_ranks": 64}))
+    message = cores_warning(cfg, 2)
+    assert "engine.mpi_ranks = 64" in message and "the 2 cores" in message
+    assert cores_warning(cfg, 64) is None
+    assert cores_warning(load_config(tiny_config()), 1) is None
+
+
+def test_config_overrides_layer_on_the_config_file(tmp_path):
+    base = tmp_path / "config.yaml"
+    base.write_text(yaml.safe_dump(tiny_config()))
+    # Snakemake's own parsing: scalars typed, nested values left as text
+    raw = layered_config([base], {"accuracy": 0.02, "vibrate": {"periods": "5"},
+                                  "seeds": ["1", "2"], "engine": "{name: lammps}"})
+    cfg = load_config(raw)
+    assert cfg["accuracy"] == 0.02 and cfg["timestep"] == 2e-6
+    assert cfg["vibrate"]["periods"] == 5 and cfg["seeds"] == [1, 2]
+    assert cfg["systems"] == tiny_config()["systems"]  # the file's systems are kept
+    assert cfg["relax"]["steps"] == 300000
+    assert layered_config([base], {"timestep": "1e-6"})["timestep"] == 1e-6
+    assert layered_config([base], {"accuracy": "null"})["accuracy"] is None
+    empty = tmp_path / "nosystems.yaml"
+    empty.write_text("seeds: [1]\n")
+    with pytest.raises(ConfigError, match=r"'systems' is missing.*read: .*nosystems.yaml and "
+                                          r"--config accuracy"):
+        layered_config([empty], {"accuracy": 0.02})

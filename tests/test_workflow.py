@@ -180,3 +180,68 @@ def test_seeds_give_independent_piles_per_point(tmp_path):
     assert jobs["pack"] == jobs["relax"] == 2 * 3
     assert jobs["vibrate"] == jobs["analyse"] == 3 * 3
     assert jobs["aggregate"] == 1
+
+
+def _plain_snakemake(workdir, *args):
+    """snakemake started in ``workdir``, reading its config.yaml (no --configfile)."""
+    cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
+           "--directory", str(workdir), "--cores", "2", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, check=False, cwd=workdir)
+
+
+def _rules(out: str) -> dict[str, int]:
+    return {m[1]: int(m[2]) for m in re.finditer(r"^(\w+)\s+(\d+)$", out, re.M)
+            if m[1] != "total"}
+
+
+def test_config_overrides_layer_on_config_yaml(tmp_path):
+    (tmp_path / "config.yaml").write_text((ROOT / "config" / "quick.yaml").read_text())
+    # a scalar: before, config.yaml was dropped and the run ended in KeyError: 'systems'
+    proc = _plain_snakemake(tmp_path, "-n", "--quiet", "rules", "--config", "accuracy=0.02")
+    assert proc.returncode == 0, proc.stderr
+    assert _rules(proc.stdout)["pack"] == 2  # the quick profile's two systems
+    # nested values arrive typed as YAML: before, '5' was "not of type 'number'"
+    proc = _plain_snakemake(tmp_path, "-n", "--quiet", "rules", "--config",
+                            "vibrate={periods: 5}", "seeds=[1,2]")
+    assert proc.returncode == 0, proc.stderr
+    assert _rules(proc.stdout)["pack"] == 4 and _rules(proc.stdout)["vibrate"] == 6
+    proc = _plain_snakemake(tmp_path, "-n", "--config", "vibrate={periods: 0.5}")
+    assert proc.returncode != 0
+    assert "config key 'vibrate.periods' = 0.5 is less than one period" in proc.stdout
+    # a config file without systems
+    (tmp_path / "empty.yaml").write_text("seeds: [1]\n")
+    proc = _plain_snakemake(tmp_path, "-n", "--configfile", str(tmp_path / "empty.yaml"))
+    assert proc.returncode != 0 and "KeyError" not in proc.stdout + proc.stderr
+    assert "config key 'systems' is missing" in proc.stdout
+
+
+def test_exponent_numbers_in_a_config_file(tmp_path):
+    text = (ROOT / "config" / "quick.yaml").read_text().replace("steps: 300000", "steps: 3e5")
+    (tmp_path / "config.yaml").write_text(text + "timestep: 1e-6\n")
+    proc = _plain_snakemake(tmp_path, "-n", "--quiet", "rules")
+    assert proc.returncode == 0, proc.stderr
+
+
+def test_mpi_ranks_above_the_cores_warn_once(tmp_path):
+    (tmp_path / "config.yaml").write_text((ROOT / "config" / "quick.yaml").read_text())
+    proc = _plain_snakemake(tmp_path, "-n", "--config", "engine={mpi_ranks: 64}")
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr.count("engine.mpi_ranks = 64 exceeds the 2 cores") == 1
+
+
+def test_lint_is_clean(tmp_path):
+    (tmp_path / "config.yaml").write_text((ROOT / "config.yaml").read_text())
+    proc = _plain_snakemake(tmp_path, "--lint")
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    assert "Lints for" not in proc.stdout + proc.stderr
+    assert "your workflow is in a good condition" in proc.stdout + proc.stderr
+
+
+def test_snakemake_finds_the_workflow_profile(tmp_path):
+    """profiles/default beside the Snakefile is read whatever the working directory (its
+    rerun-incomplete is exercised by tests/test_interrupt.py)."""
+    (tmp_path / "config.yaml").write_text((ROOT / "config" / "quick.yaml").read_text())
+    proc = _plain_snakemake(tmp_path, "-n", "--quiet", "rules")
+    assert f"Using workflow specific profile {ROOT / 'profiles' / 'default'}" in proc.stderr
+    profile = yaml.safe_load((ROOT / "profiles" / "default" / "config.yaml").read_text())
+    assert profile["rerun-incomplete"] is True
