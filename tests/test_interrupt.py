@@ -1,0 +1,106 @@
+"""Ctrl-C during a vibrate job, then the plain rerun (real Snakemake, real engine).
+
+Snakemake is started in its own process group and sent SIGINT there, as a terminal's
+Ctrl-C does (a shell's ``&`` would make it ignore SIGINT). The one system is not called
+``main`` and there is no ``figures:`` block: the figure choices come from the sweep.
+"""
+
+from __future__ import annotations
+
+import base64
+import hashlib
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+
+from analysis.figures import FIGURES
+from tests.conftest import ROOT
+
+CONFIG = {
+    "accuracy": 0.02,  # dt = 2e-6 s
+    "systems": {"strip": {"W": 2.0, "N": 40, "Gamma": [2.0, 2.5, 3.0], "f": [10.0]}},
+    "relax": {"steps": 100000},
+    "vibrate": {"periods": 4},
+}
+
+
+def _snakemake(work):
+    return [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "--cores", "2"]
+
+
+def _state(work) -> dict[str, tuple[str, int]]:
+    """{path: (sha256, mtime_ns)} of every file under results/."""
+    return {str(p.relative_to(work)): (hashlib.sha256(p.read_bytes()).hexdigest(),
+                                       p.stat().st_mtime_ns)
+            for p in sorted((work / "results").rglob("*")) if p.is_file()}
+
+
+def _incomplete(work) -> set[str]:
+    """The outputs Snakemake itself marked incomplete (its .snakemake/incomplete/)."""
+    marks = work / ".snakemake" / "incomplete"
+    return {base64.b64decode(p.name).decode() for p in marks.iterdir()} if marks.exists() else set()
+
+
+def test_ctrl_c_then_plain_rerun_continues(tmp_path):
+    work = tmp_path
+    (work / "config.yaml").write_text(yaml.safe_dump(CONFIG))
+    runs = work / "results" / "strip" / "seed1"
+    log = (work / "first.log").open("w")
+    proc = subprocess.Popen(_snakemake(work), cwd=work, stdout=log, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    deadline = time.time() + 240
+    # wait for one finished vibrated point and another one still running
+    while time.time() < deadline:
+        assert proc.poll() is None, (work / "first.log").read_text()
+        marked = _incomplete(work)
+        done = [p for p in runs.glob("G*/summary.json")
+                if str(p.relative_to(work)) not in marked]  # snakemake has recorded it
+        running = [p for p in runs.glob("G*/series.part")
+                   if not (p.parent / "summary.json").exists()]
+        if done and running:
+            break
+        time.sleep(0.02)
+    else:
+        raise AssertionError("no moment with a finished and a running vibrate job")
+    os.killpg(proc.pid, signal.SIGINT)
+    assert proc.wait(timeout=120) != 0
+    log.close()
+    first = (work / "first.log").read_text()
+    interrupted = running[0].parent
+    assert "interrupted" in first, first
+    print("".join(ln for ln in first.splitlines(keepends=True) if "interrupted" in ln))
+    assert "failed: engine exited with status" not in first, first
+
+    # nothing half-written looks complete
+    for name in ("series.txt", "dump.lammpstrj.gz", "summary.json"):
+        assert not (interrupted / name).exists(), name
+    before = _state(work)
+    marked = _incomplete(work)
+    assert marked, "snakemake marked no output incomplete"
+
+    # the plain rerun: no --rerun-incomplete needed (profiles/default)
+    proc = subprocess.run(_snakemake(work), cwd=work, capture_output=True, text=True,
+                          check=False)
+    assert proc.returncode == 0, proc.stdout + proc.stderr
+    after = _state(work)
+    # the finished jobs' files; the interrupted jobs' outputs are those snakemake marked,
+    # their logs, and everything in the interrupted run folder (deck, params, partials)
+    rerun_dirs = {os.path.dirname(p) for p in marked}
+    untouched = {p: v for p, v in before.items()
+                 if p not in marked and not p.startswith(str(interrupted.relative_to(work)))
+                 and not (p.endswith(".log") and os.path.dirname(p) in rerun_dirs)}
+    assert any(p.endswith("summary.json") for p in untouched), (sorted(marked), sorted(before))
+    assert any(p.endswith("relax.restart") for p in untouched)
+    for path, value in untouched.items():
+        assert after.get(path) == value, f"{path} was rewritten ({sorted(marked)})"
+    # the interrupted point ran again from scratch and completed
+    assert (interrupted / "summary.json").exists()
+    assert not list(interrupted.glob("*.incomplete")) and not list(interrupted.glob("*.part*"))
+    # end to end: every figure from a system not called main, without a figures block
+    for stem in FIGURES:
+        assert (work / "figures" / f"{stem}.png").stat().st_size > 10_000, stem
+    assert not _incomplete(work)
