@@ -1,1 +1,1 @@
-"""Analysis: read the engine's output and rebuild every observable of SPEC.md."""
+"""Analysis: read the engine's output and rebuild every observable of docs/model.md."""

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-#: The eight fields of the correlation analysis, in the order of SPEC.md.
+#: The eight fields of the correlation analysis, in the order of docs/model.md.
 FIELD_NAMES = ("Vx", "Vy", "m", "h", "dVx", "dVy", "dm", "dh")
 
 

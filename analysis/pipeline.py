@@ -72,7 +72,7 @@ def _snapshot_targets(steps: np.ndarray, dump_every: int, chosen: list[ev.Collis
 
 
 def analyse_run(run_dir: Path, opts: dict[str, Any]) -> dict[str, Any]:
-    """Every per-run observable of SPEC.md, written into ``run_dir`` (:data:`RUN_OUTPUTS`).
+    """Every per-run observable of docs/model.md, written into ``run_dir`` (:data:`RUN_OUTPUTS`).
 
     Velocities are divided by the peak plate speed v0 = 2πAf, times by the period T where
     the file says ``_over_T``. Returns the scalar observables (also ``observables.json``).

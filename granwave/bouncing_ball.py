@@ -1,6 +1,6 @@
 """The inelastic bouncing ball on a sinusoidal plate, solved exactly (event-driven, no MD).
 
-The reference for the single-disk and narrow-tube checks (SPEC.md; Mehta & Luck). The
+The reference for the single-disk and narrow-tube checks (docs/model.md; Mehta & Luck). The
 plate follows the project's phase convention y_p = A (1 − cos φ), φ = 2πft. Lengths are in
 units of g/ω², velocities of g/ω and time of 1/ω (ω = 2πf), so the plate is
 y_p = Γ (1 − cos φ) and the ball falls as −s²/2.

@@ -64,7 +64,7 @@ def contact_time(k_n: float, gamma_n: float, m_e: float) -> float:
     """Duration (s) of a linear spring-dashpot collision: π / sqrt(k_n/m_e − γ_n²/4).
 
     The equation of the overlap δ is m_e δ'' = −k_n δ − γ_n m_e δ' (mass-scaled damping,
-    SPEC.md), i.e. an underdamped oscillator; the contact ends after half a period.
+    docs/model.md), i.e. an underdamped oscillator; the contact ends after half a period.
     """
     w2 = k_n / m_e - 0.25 * gamma_n**2
     if w2 <= 0.0:

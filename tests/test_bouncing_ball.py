@@ -47,7 +47,7 @@ def test_first_period_doubling_of_the_inelastic_ball():
 
 
 def test_period_doubling_at_the_plate_restitution():
-    # e_pw = 0.080 (SPEC.md): period 1 at Γ = 3, period 2 (long/short flights) at 4.5
+    # e_pw = 0.080 (docs/model.md): period 1 at Γ = 3, period 2 (long/short flights) at 4.5
     assert bb.alternation(bb.landing_intervals(3.0, E_PW)) < 1e-6
     iv = bb.landing_intervals(4.5, E_PW)
     assert bb.alternation(iv) > 0.9

@@ -29,7 +29,7 @@ def test_head_on_restitution_and_duration(engine_params, tmp_path, radius, wall)
 
 def test_spec_restitution_values_at_mean_size():
     m = float(physics.disk_mass(0.1, 5.0))
-    # SPEC.md quotes three digits (0.211 for 0.2116: truncated, not rounded)
+    # the paper quotes three digits (0.211 for 0.2116: truncated, not rounded)
     assert physics.restitution(1e7, 1e4, m / 2) == pytest.approx(0.211, abs=1e-3)
     assert physics.restitution(1e7, 1e4, m) == pytest.approx(0.080, abs=1e-3)
 

@@ -155,7 +155,7 @@ def test_points_and_params():
 
 
 def test_gamma_to_amplitude_definition():
-    # Γ = 4π² A f² / g, the standard definition (SPEC.md)
+    # Γ = 4π² A f² / g, the standard definition (docs/model.md)
     a = physics.plate_amplitude(3.0, 10.0, 981.0)
     assert 4 * 3.141592653589793**2 * a * 100.0 / 981.0 == pytest.approx(3.0, rel=1e-14)
 

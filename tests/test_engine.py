@@ -33,7 +33,7 @@ def test_relaxation_loses_energy_and_comes_to_rest(relaxed):
     medians = [float(np.median(b)) for b in blocks]
     assert all(a > b for a, b in zip(medians, medians[1:], strict=False)), medians
     assert ke[-1] < 1e-6 * ke[peak]
-    # SPEC.md: the relaxed pile's typical speed is ~1e-2 cm/s (or less)
+    # docs/model.md: the relaxed pile's typical speed is ~1e-2 cm/s (or less)
     mass = 40 * float(physics.disk_mass(0.1, 5.0)) * (1 + 0.2**2)
     assert np.sqrt(2 * ke[-1] / mass) < 1e-2
     assert rows[-1, 5] < 0.1  # and no disk is still moving fast

@@ -1,5 +1,5 @@
 """The plate's wall style is chosen by this test: a sliding disk decelerates at μg and
-ends rolling at 2/3 of its initial speed (SPEC.md)."""
+ends rolling at 2/3 of its initial speed (docs/model.md)."""
 
 from __future__ import annotations
 

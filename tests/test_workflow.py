@@ -97,7 +97,7 @@ def test_quick_profile_observables_are_physical(quick_run):
     assert g2["n_collisions"] >= 8
     assert g2["collision_period_over_T"] == pytest.approx(1.0, abs=0.05)
     for _, row in t.iterrows():
-        # SPEC.md: the p(t) peaks coincide with the sharp rises of U(t) (within T/10)
+        # docs/model.md: the p(t) peaks coincide with the sharp rises of U(t) (within T/10)
         assert row["rise_lag_max_over_T"] < 0.1
         assert 0 < row["tau_over_T"] < 1
         assert 0 < row["peak_U"] < 2 and row["collision_velocity"] > 0
