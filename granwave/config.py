@@ -121,9 +121,13 @@ def _coerce_numbers(node: Any, node_schema: dict[str, Any], path: tuple,
                     texts: dict[tuple, str]) -> Any:
     """``node`` with numbers written as text (``"1e-6"``: YAML 1.1 reads ``1e-6`` and
     ``1e6`` as strings) turned into numbers where the schema wants one; an integral value
-    becomes an int where the schema wants an integer. ``texts`` records the original text
+    (also one written as a float, 1.0e+6) becomes an int where the schema wants an
+    integer. ``texts`` records the original text
     of each converted value (by path) for the error messages."""
     wants = _wants(node_schema)
+    if (isinstance(node, float) and "integer" in wants and "number" not in wants
+            and node.is_integer()):
+        return int(node)  # 1.0e+6 where a count is wanted: the decks need an integer
     if isinstance(node, str) and wants & {"number", "integer"}:
         try:
             value = float(node.strip().replace("_", ""))

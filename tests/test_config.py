@@ -213,7 +213,9 @@ def test_numbers_in_exponent_form_are_numbers(tmp_path, spelling):
     assert cfg["timestep"] == 1e-6 and isinstance(cfg["timestep"], float)
     assert cfg["relax"]["steps"] == 300000 and isinstance(cfg["relax"]["steps"], int)
     assert load_config(tiny_config(relax={"steps": "1e6"}))["relax"]["steps"] == 1_000_000
-    assert load_config(tiny_config(relax={"steps": "1.0e+6"}))["relax"]["steps"] == 1_000_000
+    for steps in ("1.0e+6", 1.0e6):
+        steps = load_config(tiny_config(relax={"steps": steps}))["relax"]["steps"]
+        assert steps == 1_000_000 and isinstance(steps, int)  # the decks need an integer
 
 
 def test_figures_default_to_the_sweep():
