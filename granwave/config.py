@@ -390,11 +390,17 @@ def _period_problems(cfg: dict[str, Any]) -> list[str]:
             f"times: p(t) would miss impacts; use at most {contact / MIN_SERIES_PER_CONTACT:.3g}"
             " s"
         )
-    if vib["periods"] < 1:
-        problems.append(
-            f"config key 'vibrate.periods' = {vib['periods']!r} is less than one period: "
-            "collisions, snapshots per period and the strobe need at least one"
-        )
+    for f in sorted({f for sysc in cfg["systems"].values() for f in sysc["f"]}):
+        spp = round(1.0 / (f * dt))
+        steps, every = round(vib["periods"] * spp), max(1, spp // vib["dumps_per_period"])
+        if steps < every:
+            problems.append(
+                f"config key 'vibrate.periods' = {vib['periods']!r} runs {steps} steps at "
+                f"f = {f:g} Hz, less than one snapshot interval ({every} steps, "
+                f"vibrate.dumps_per_period = {vib['dumps_per_period']}): the analysis would "
+                "see no vibrated snapshot"
+            )
+            break
     return problems
 
 

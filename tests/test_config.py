@@ -99,7 +99,8 @@ BAD = [
                                           "200000 steps of a period"]),
     ("vibrate.series_interval", 0.001, ["vibrate.series_interval", "0.001",
                                         "fewer than 4 times", "at most 0.000131 s"]),
-    ("vibrate.periods", 0.001, ["vibrate.periods", "0.001", "less than one period"]),
+    ("vibrate.periods", 0.001, ["vibrate.periods", "0.001", "runs 200 steps", "5000 steps",
+                                "no vibrated snapshot"]),
     # a bin wider than the box
     ("analysis.bin_width", 100, ["analysis.bin_width", "100", "wider than the box",
                                  "'tiny' (W = 2.0 cm)"]),
@@ -281,3 +282,14 @@ def test_config_overrides_layer_on_the_config_file(tmp_path):
     with pytest.raises(ConfigError, match=r"'systems' is missing.*read: .*nosystems.yaml and "
                                           r"--config accuracy"):
         layered_config([empty], {"accuracy": 0.02})
+
+
+@pytest.mark.parametrize("text", [".nan", ".inf", "-.inf", ".NaN"])
+def test_yaml_non_finite_numbers_are_rejected(tmp_path, text):
+    path = tmp_path / "c.yaml"
+    raw = tiny_config()
+    raw["systems"]["tiny"]["Gamma"] = "GAMMA"
+    path.write_text(yaml.safe_dump(raw).replace("GAMMA", f"[{text}]"))
+    with pytest.raises(ConfigError, match=r"'systems.tiny.Gamma.0' = -?(nan|inf) is not a "
+                                          r"finite number"):
+        load_config(path)

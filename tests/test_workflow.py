@@ -205,9 +205,9 @@ def test_config_overrides_layer_on_config_yaml(tmp_path):
                             "vibrate={periods: 5}", "seeds=[1,2]")
     assert proc.returncode == 0, proc.stderr
     assert _rules(proc.stdout)["pack"] == 4 and _rules(proc.stdout)["vibrate"] == 6
-    proc = _plain_snakemake(tmp_path, "-n", "--config", "vibrate={periods: 0.5}")
+    proc = _plain_snakemake(tmp_path, "-n", "--config", "vibrate={periods: 0.01}")
     assert proc.returncode != 0
-    assert "config key 'vibrate.periods' = 0.5 is less than one period" in proc.stdout
+    assert "config key 'vibrate.periods' = 0.01 runs 2000 steps" in proc.stdout
     # a config file without systems
     (tmp_path / "empty.yaml").write_text("seeds: [1]\n")
     proc = _plain_snakemake(tmp_path, "-n", "--configfile", str(tmp_path / "empty.yaml"))
