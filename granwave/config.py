@@ -1,8 +1,12 @@
 """Load, validate and resolve a granwave configuration.
 
 ``load_config`` is called by the Snakefile before any job is scheduled: a bad key or value
-raises :class:`ConfigError` naming every offending key and value, so nothing starts and
-nothing already computed is touched. The schema (``schema.yaml``) owns every default.
+raises :class:`ConfigError` naming every offending key and value, and what would be
+valid, so nothing starts and nothing already computed is touched. The schema
+(``schema.yaml``) owns every default; the checks that need several values at once (the
+contacts, the period, the impacts, the bins, the figures) are here, with the minimums they
+use and why. ``layered_config`` builds the raw config of a Snakemake call (config file
+plus ``--config`` overrides). The model behind the checks: docs/model.md.
 """
 
 from __future__ import annotations
@@ -107,7 +111,7 @@ _Yaml12Loader.add_implicit_resolver(
 def yaml_value(text: str) -> Any:
     """``text`` typed as a YAML value (number, bool, null, list, mapping or string)."""
     try:
-        return yaml.load(text, Loader=_Yaml12Loader)  # noqa: S506 (a SafeLoader subclass)
+        return yaml.load(text, Loader=_Yaml12Loader)  # a SafeLoader subclass
     except yaml.YAMLError:
         return text
 
@@ -122,8 +126,8 @@ def _coerce_numbers(node: Any, node_schema: dict[str, Any], path: tuple,
     """``node`` with numbers written as text (``"1e-6"``: YAML 1.1 reads ``1e-6`` and
     ``1e6`` as strings) turned into numbers where the schema wants one; an integral value
     (also one written as a float, 1.0e+6) becomes an int where the schema wants an
-    integer. ``texts`` records the original text
-    of each converted value (by path) for the error messages."""
+    integer. ``texts`` records the original text of each converted value (by path) for
+    the error messages."""
     wants = _wants(node_schema)
     if (isinstance(node, float) and "integer" in wants and "number" not in wants
             and node.is_integer()):
