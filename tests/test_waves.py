@@ -1,0 +1,238 @@
+"""The surface profile, the wave classifier on planted space–time fields, the pattern's
+amplitude and wavelength, and the onset fit on synthetic amplitude curves."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from analysis.fields import binned_fields, surface_profile
+from analysis.onset import fit_onset
+from analysis.readers import iter_frames
+from analysis.waves import (
+    LOCK,
+    MIN_PERIODS,
+    WAVE_SIGNIFICANCE,
+    classify,
+    field_order,
+    folded_spectrum,
+    strobe_cube,
+    wave_order,
+)
+
+P, NX, W = 40, 40, 16.0  # samples per period, bins, box width (cm): the main system's
+
+
+# ---- the surface profile ------------------------------------------------------------
+
+def _column(rng, n_bins=8, per_bin=20, width=8.0):
+    """A dense layer of equal disks (top at y ≈ 2) in every bin."""
+    dx = width / n_bins
+    x = (np.repeat(np.arange(n_bins), per_bin) + rng.uniform(0.05, 0.95, n_bins * per_bin)) * dx
+    y = np.tile(np.linspace(0.1, 1.9, per_bin), n_bins)
+    return x, y, np.full(x.size, 0.1)
+
+
+def test_surface_ignores_a_disk_thrown_up_where_the_highest_top_follows_it():
+    rng = np.random.default_rng(1)
+    x, y, r = _column(rng)
+    base = surface_profile(x, y, r, 8.0, 1.0, 0.9)
+    y2 = y.copy()
+    y2[3] = 9.0  # one disk of bin 0 thrown 7 cm above the layer
+    s = surface_profile(x, y2, r, 8.0, 1.0, 0.9)
+    top = surface_profile(x, y2, r, 8.0, 1.0, 1.0)
+    assert abs(s[0] - base[0]) < 0.2          # one layer spacing at most
+    assert top[0] == pytest.approx(9.1)       # q = 1: the flying disk's top
+    np.testing.assert_allclose(s[1:], base[1:])
+
+
+def test_surface_is_the_area_quantile_of_the_tops():
+    # bin 0: tops 1.1, 2.1, 10.1 of equal area; bin 1: tops 1.1 (area 1) and 3.1 (area 3)
+    x = np.array([0.1, 0.2, 0.3, 1.1, 1.2])
+    y = np.array([1.0, 2.0, 10.0, 1.0, 2.9])
+    r = np.array([0.1, 0.1, 0.1, 0.1, 0.2])
+    r2 = np.sqrt(np.array([1, 1, 1, 1, 3.0]) / 1.0) * 0.1
+    np.testing.assert_allclose(surface_profile(x, y, r, 2.0, 1.0, 0.6), [2.1, 3.1])
+    # with areas 1 : 3 in bin 1, a quarter of the area lies at the lower top
+    s = surface_profile(x, y - r + r2, r2, 2.0, 1.0, 0.25)
+    assert s[1] == pytest.approx(1.0 + 0.1)
+
+
+def test_surface_fills_empty_bins_and_binned_fields_adds_it_on_request():
+    x = np.array([0.5, 2.5])
+    y = np.array([1.0, 3.0])
+    r = np.array([0.1, 0.1])
+    np.testing.assert_allclose(surface_profile(x, y, r, 4.0, 1.0, 0.9), [1.1, 2.1, 3.1, 2.1])
+    f = binned_fields(x, y, 0 * x, 0 * x, np.ones(2), 4.0, 1.0)
+    assert "s" not in f and len(f) == 8
+    g = binned_fields(x, y, 0 * x, 0 * x, np.ones(2), 4.0, 1.0, radius=r, surface_quantile=0.9)
+    np.testing.assert_allclose(g["s"], [1.1, 2.1, 3.1, 2.1])
+    with pytest.raises(ValueError):
+        surface_profile(x, y, r, 4.0, 1.0, 0.0)
+
+
+def test_surface_of_a_real_vibrated_pile_lies_between_its_centre_of_mass_and_top(vibrated):
+    for fr in iter_frames(vibrated / "dump.lammpstrj.gz"):
+        width = fr.box[1] - fr.box[0]
+        f = binned_fields(fr.x, fr.y, fr.vx, fr.vy, fr.mass, width, 0.4, radius=fr.radius,
+                          surface_quantile=0.9)
+        top = surface_profile(fr.x, fr.y, fr.radius, width, 0.4, 1.0)
+        assert np.all(f["s"] > f["h"]) and np.all(f["s"] <= top + 1e-12)
+
+
+# ---- planted space–time fields ------------------------------------------------------
+
+def _fields(temporal, periods=28, seed=0, amp=0.15, mode=4, vx_only=False, drift=0.0,
+            landing=None, vx_amp=2.0):
+    """{s, Vx, m}[t, x]: a standing wave amp·cos(2π mode x/W)·temporal(cycle) in s (cm) and
+    a V_x burst after each landing, on frozen-per-period and white noise."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(periods * P) / P
+    x = (np.arange(NX) + 0.5) * W / NX
+    period = np.floor(t)
+    land = period + (0.0 if landing is None else landing(period))
+    cycle = np.where(t >= land, period, period - 1)
+    g = temporal(cycle)
+    shape = np.cos(2 * np.pi * mode * (x[None, :] - drift * t[:, None]) / W)
+    frozen = np.repeat(rng.standard_normal((periods, NX)), P, axis=0)
+    s = (0.0 if vx_only else amp) * g[:, None] * shape + 0.05 * frozen \
+        + 0.03 * rng.standard_normal(frozen.shape) + 0.2 * np.sin(2 * np.pi * t)[:, None]
+    since = np.where(t >= land, t - land, t - land + 1)
+    vx = vx_amp * g[:, None] * shape * np.exp(-since / 0.1)[:, None] \
+        + rng.standard_normal(frozen.shape) * (0.2 + 3 * np.exp(-since / 0.1))[:, None]
+    m = 50 + 5 * np.repeat(rng.standard_normal((periods, NX)), P, axis=0)
+    return {"s": s, "Vx": vx, "m": m}, t
+
+
+def _f2(c):
+    return np.where(c % 2 == 0, 1.0, -1.0)
+
+
+def _f4(c):
+    return np.cos(np.pi * c / 2 + 0.4)
+
+
+@pytest.mark.parametrize("periods", [28, 108])
+def test_planted_f2_wave_is_f2_with_its_amplitude_and_wavelength(periods):
+    c = classify(*_fields(_f2, periods), W, 0.05)
+    assert (c.state, c.deciding_field) == ("f/2", "s")
+    assert c.fields["Vx"].state == "f/2"             # a second field tells the same
+    assert c.amplitude.amplitude == pytest.approx(0.15, rel=0.1)
+    assert c.amplitude.spread < 0.03
+    assert (c.wavelength.n, c.wavelength.wavelength) == (4, 4.0)
+    assert c.wavelength.wavelength_min < 4.0 < c.wavelength.wavelength_max
+
+
+def test_planted_f4_wave_is_f4_with_its_amplitude():
+    c = classify(*_fields(_f4), W, 0.05)
+    assert (c.state, c.deciding_field) == ("f/4", "s")
+    assert abs(c.fields["s"].line_eps - 0.25) < LOCK
+    assert c.amplitude.amplitude == pytest.approx(0.15, rel=0.1)
+
+
+def test_f4_whose_landings_wander_through_the_period_is_f4_whatever_the_strobe_phase():
+    # the pattern switches at landings whose phase wanders over 0.05 … 0.95 of the period,
+    # so that no fixed strobe phase sees one pattern per cycle; every phase together does
+    fields, t = _fields(_f4, 108, landing=lambda p: 0.5 + 0.45 * np.sin(2 * np.pi * p / 50))
+    c = classify(fields, t, W, 0.05)
+    assert c.state == "f/4"
+    assert c.amplitude.amplitude == pytest.approx(0.15, rel=0.15)
+
+
+def test_pattern_seen_only_just_after_landings_at_mid_period_is_found():
+    # only V_x carries it, in a burst right after landings at phase 0.5: one snapshot per
+    # period at phase 0 sees none of it
+    fields, t = _fields(_f4, 28, vx_only=True, landing=lambda p: 0.5 + 0 * p, vx_amp=5.0)
+    strobe = wave_order(fields["Vx"][::P], 0.0)
+    assert max(strobe.order_half, strobe.order_quarter) < 5.0
+    c = classify(fields, t, W, 0.0, amplitude_field="s")
+    assert (c.state, c.deciding_field) == ("f/4", "Vx")
+    assert c.fields["s"].state == "none" and c.fields["Vx"].line > WAVE_SIGNIFICANCE
+
+
+def test_slowly_drifting_and_phase_slipping_waves_keep_their_state():
+    drift = classify(*_fields(_f2, 108, drift=W / 200), W, 0.05)
+    jumps = np.cumsum(np.random.default_rng(4).random(108) < 1 / 20)
+    slip = classify(*_fields(lambda c: _f4(c + jumps[np.clip(c, 0, 107).astype(int)]), 108),
+                    W, 0.05)
+    assert (drift.state, slip.state) == ("f/2", "f/4")
+
+
+def test_fast_drift_shifts_the_line_off_f2_and_is_other():
+    # nodes sliding W/40 per period Doppler-shift the mode-4 line by 0.1 cycle per period
+    c = classify(*_fields(_f2, 108, drift=W / 40), W, 0.05)
+    assert (c.state, c.detail) == ("other", "unlocked")
+    assert c.band_eps == pytest.approx(0.4, abs=0.02)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_noise_is_none(seed):
+    c = classify(*_fields(lambda c: 0 * c, 28, seed=seed), W, 0.05)
+    assert c.state == "none"
+    assert all(o.state == "none" for o in c.fields.values())
+
+
+def test_frozen_pattern_is_other_static_and_grain_scale_roughness_is_none():
+    c = classify(*_fields(lambda c: 1.0 + 0 * c), W, 0.05)
+    assert (c.state, c.detail, c.band) == ("other", "static", "static")
+    assert c.amplitude.amplitude == pytest.approx(0.15, rel=0.1)
+    rough = classify(*_fields(lambda c: 1.0 + 0 * c, amp=0.02), W, 0.05)
+    assert rough.state == "none"
+
+
+def test_noise_orders_stay_below_the_threshold_over_trials():
+    # the worst noise model of the validation: fresh each period, frozen within it
+    rng = np.random.default_rng(11)
+    t = np.arange(MIN_PERIODS * P) / P
+    orders = [field_order(folded_spectrum(
+        np.repeat(rng.standard_normal((MIN_PERIODS, NX)), P, axis=0), t)).line
+        for _ in range(100)]
+    assert 1.0 < np.median(orders) and max(orders) < WAVE_SIGNIFICANCE
+
+
+def test_strobe_cube_needs_uniform_snapshots_and_enough_periods():
+    t = np.arange(40 * P) / P
+    cube, per = strobe_cube(np.zeros((t.size, NX)), t)
+    assert per == P and cube.shape == (40, P, NX)
+    with pytest.raises(ValueError):
+        strobe_cube(np.zeros((t.size, NX)), t ** 1.01)
+    with pytest.raises(ValueError):
+        strobe_cube(np.zeros((20 * P, NX)), t[: 20 * P])
+    with pytest.raises(ValueError):
+        classify({"s": np.zeros((t.size, 4))}, t, W, 0.05)
+
+
+# ---- onset --------------------------------------------------------------------------
+
+def _curve(gamma_c, seed, background=0.002, slope=0.03):
+    rng = np.random.default_rng(seed)
+    gamma = np.repeat(np.arange(2.0, 7.01, 0.5), 2)
+    true = np.sqrt(background + slope * np.clip(gamma - gamma_c, 0, None))
+    spread = 0.02 + 0.05 * true
+    return gamma, np.abs(true + spread * rng.standard_normal(gamma.size)), spread
+
+
+@pytest.mark.parametrize("gamma_c", [3.3, 4.6])
+def test_onset_recovered_within_its_uncertainty(gamma_c):
+    z, dev = [], []
+    for seed in range(16):
+        fit = fit_onset(*_curve(gamma_c, seed), replicates=100, seed=seed)
+        assert 0.0 < fit.gamma_c_err < 0.6
+        assert fit.slope == pytest.approx(0.03, rel=0.5)
+        z.append(abs(fit.gamma_c - gamma_c) / fit.gamma_c_err)
+        dev.append(fit.gamma_c - gamma_c)
+    # unbiased, and the stated error fair: most fits within 2 errors (60 seeds measured
+    # 88 % and 93 % within 2, 73 % and 48 % within 1, at Γ_c = 3.3 and 4.6)
+    assert abs(np.mean(dev)) < 0.1 and np.sqrt(np.mean(np.square(dev))) < 0.3
+    assert np.mean(np.array(z) <= 2.0) >= 0.75 and np.max(z) < 4.0
+
+
+def test_onset_without_spreads_uses_residual_bootstrap():
+    gamma, amp, _ = _curve(4.0, 3)
+    fit = fit_onset(gamma, amp, replicates=100)
+    assert abs(fit.gamma_c - 4.0) < 3 * fit.gamma_c_err
+
+
+def test_onset_needs_points_at_three_gammas():
+    with pytest.raises(ValueError):
+        fit_onset(np.array([2.0, 2.0, 3.0, 3.0]), np.ones(4), np.ones(4))
