@@ -1,6 +1,7 @@
 """Validation of the wave classifier, amplitude, wavelength and onset fit (issue 10).
 
-    PYTHONPATH=. .venv/bin/python bench/waves_validation.py [run_dir ...]
+    PYTHONPATH=. .venv/bin/python bench/waves_validation.py [--trials N] [--reuse-noise]
+        [run_dir ...]
 
 1. False positives: the largest orders of noise-only fields (several noise models) over
    many trials, at K = 28 and 108 periods, 40 samples per period, 40 bins.
@@ -340,7 +341,15 @@ def main(argv: list[str]) -> None:
     RESULTS.mkdir(parents=True, exist_ok=True)
     trials = int(argv[argv.index("--trials") + 1]) if "--trials" in argv else 1000
     dirs = [Path(a) for a in argv if not a.startswith("--") and not a.isdigit()]
-    fp = false_positives(trials, rng)
+    if "--reuse-noise" not in argv:
+        rng = np.random.default_rng(20261213)
+    noise_cache = HERE / "out" / "waves" / f"false_positives_{trials}.json"
+    if "--reuse-noise" in argv and noise_cache.exists():  # the same seed, trials and code
+        fp = json.loads(noise_cache.read_text())
+    else:
+        fp = false_positives(trials, rng)
+        noise_cache.parent.mkdir(parents=True, exist_ok=True)
+        noise_cache.write_text(json.dumps(fp))
     planted_rows = planted_cases(rng)
     onset = onset_synthetic(rng)
     print(onset, flush=True)

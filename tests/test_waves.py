@@ -236,3 +236,40 @@ def test_onset_without_spreads_uses_residual_bootstrap():
 def test_onset_needs_points_at_three_gammas():
     with pytest.raises(ValueError):
         fit_onset(np.array([2.0, 2.0, 3.0, 3.0]), np.ones(4), np.ones(4))
+
+
+def test_pattern_that_reverses_within_each_period_is_found():
+    # V_x flows one way just after the landing and back later in the period, the flow
+    # pattern repeating every 4 periods: its mean over each period is zero
+    fields, t = _fields(lambda c: 0 * c, 28)
+    phase = np.mod(t, 1.0)
+    x = (np.arange(NX) + 0.5) * W / NX
+    g = np.cos(np.pi * np.floor(t) / 2 + 0.4) * np.sin(2 * np.pi * phase)
+    fields["Vx"] = fields["Vx"] + 2.0 * g[:, None] * np.cos(2 * np.pi * 3 * x / W)[None, :]
+    c = classify(fields, t, W, 0.0)
+    assert (c.state, c.deciding_field) == ("f/4", "Vx")
+
+
+def test_slowly_growing_frozen_pattern_does_not_leak_into_the_wave_bands():
+    # a 3 cm frozen heap growing linearly over the run: its power sits at ε ≈ 0 and must
+    # not spill into the f/4 and f/2 bands
+    fields, t = _fields(lambda c: 0 * c, 28)
+    x = (np.arange(NX) + 0.5) * W / NX
+    fields["s"] = fields["s"] + 3.0 * (t / t[-1])[:, None] * np.cos(2 * np.pi * x / W)[None, :]
+    c = classify(fields, t, W, 0.05)
+    assert (c.state, c.detail) == ("other", "static")
+    assert c.fields["s"].quarter < 5.0 and c.fields["s"].half < 5.0
+
+
+def test_noise_in_the_band_is_subtracted_from_the_amplitude():
+    t = np.arange(108 * P) / P
+    amps = []
+    for seed in range(3):
+        rng = np.random.default_rng(seed)
+        frozen = 0.3 * np.repeat(rng.standard_normal((108, NX)), P, axis=0)
+        c = classify({"s": frozen}, t, W, 0.05)
+        assert c.state == "none"
+        amps.append(c.amplitude_half.amplitude)
+    # the noise's own f/2-band amplitude is about √2 · 0.3 · √(0.1 / 0.5) ≈ 0.19 cm: left
+    # in, it would pass for a pattern; subtracted, what remains is its fluctuation
+    assert np.mean(amps) < 0.11
