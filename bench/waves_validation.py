@@ -329,7 +329,7 @@ def markdown(fp: list[dict], planted_rows: list[dict], onset: dict, real: list[d
                   pd.DataFrame(real)[cols].to_markdown(index=False, floatfmt=".3g"), "",
                   "Surface quantile: amplitude and frame-to-frame rms of s", "",
                   pd.DataFrame(real)[["Gamma", "seed"] + [c for c in real[0]
-                                                          if c.startswith("s_q")]
+                                                          if c.startswith(("s_q0", "s_q1"))]
                                      ].to_markdown(index=False, floatfmt=".3g"), "",
                   "Onset fits on the real runs", "", "```",
                   json.dumps(real_onset, indent=1), "```", ""]

@@ -217,7 +217,7 @@ def test_onset_recovered_within_its_uncertainty(gamma_c):
     z, dev = [], []
     for seed in range(16):
         fit = fit_onset(*_curve(gamma_c, seed), replicates=100, seed=seed)
-        assert 0.0 < fit.gamma_c_err < 0.6
+        assert 0.0 < fit.gamma_c_err < 0.6 and fit.bracketed
         assert fit.slope == pytest.approx(0.03, rel=0.5)
         z.append(abs(fit.gamma_c - gamma_c) / fit.gamma_c_err)
         dev.append(fit.gamma_c - gamma_c)
@@ -231,6 +231,11 @@ def test_onset_without_spreads_uses_residual_bootstrap():
     gamma, amp, _ = _curve(4.0, 3)
     fit = fit_onset(gamma, amp, replicates=100)
     assert abs(fit.gamma_c - 4.0) < 3 * fit.gamma_c_err
+
+
+def test_onset_below_the_sampled_range_is_not_bracketed():
+    gamma, amp, spread = _curve(1.0, 5)
+    assert not fit_onset(gamma, amp, spread, replicates=50).bracketed
 
 
 def test_onset_needs_points_at_three_gammas():
