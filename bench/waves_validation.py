@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import sys
 import time
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -214,7 +215,10 @@ def real_fields(run_dir: Path) -> tuple[dict[str, np.ndarray], np.ndarray, dict]
     key = f"{run_dir.parent.name}_{run_dir.name}"
     cache = CACHE / f"{key}.npz"
     dump = run_dir / "dump.lammpstrj.gz"
-    if cache.exists() and cache.stat().st_mtime > dump.stat().st_mtime:
+    complete = dump.exists()
+    if not complete:  # a run still going: read the dump written so far, cache nothing
+        dump, cache = run_dir / "dump.part.gz", CACHE / f"{key}.partial.npz"
+    if complete and cache.exists() and cache.stat().st_mtime > dump.stat().st_mtime:
         z = np.load(cache)
         return {n: z[n] for n in z.files if n != "t_over_T"}, z["t_over_T"], params
     rows: dict[str, list] = {"Vx": [], "m": [], "h": [], **{f"s{q}": [] for q in QUANTILES}}
@@ -230,7 +234,7 @@ def real_fields(run_dir: Path) -> tuple[dict[str, np.ndarray], np.ndarray, dict]
             for n in ("Vx", "m", "h"):
                 rows[n].append(f[n])
             steps.append(fr.step)
-    except (EOFError, DumpError, OSError) as err:  # a dump still being written
+    except (EOFError, DumpError, OSError, zlib.error) as err:  # a dump being written
         print(f"{run_dir}: read stopped after {len(steps)} frames ({err})", flush=True)
     out = {n: np.array(v) for n, v in rows.items()}
     t = np.array(steps) / params["steps_per_period"]
@@ -261,7 +265,8 @@ def real_runs(dirs: list[Path]) -> list[dict]:
                           MIN_AMPLITUDE)
             by_q[q] = cq
         row = {
-            "kind": "real", "case": str(d), "Gamma": params["Gamma"], "f": params["f"],
+            "kind": "real", "case": str(d), "complete": (d / "summary.json").exists(),
+            "Gamma": params["Gamma"], "f": params["f"],
             "seed": params["seed"], "periods": c.periods, "state": c.state,
             "detail": c.detail, "deciding_field": c.deciding_field, "band": c.band,
             "amplitude": c.amplitude.amplitude, "amplitude_spread": c.amplitude.spread,
@@ -296,10 +301,12 @@ def real_runs(dirs: list[Path]) -> list[dict]:
 
 
 def default_dirs() -> list[Path]:
-    found = sorted((HERE / "out" / "waves").glob("seed*/G*_f*/summary.json"))
+    """This script's runs and the convergence runs, finished or (≥ 40 periods) running."""
     conv = Path("/work/main/bench/out/convergence")
-    found += sorted(conv.glob("seed*/G*_f*/summary.json"))
-    return [p.parent for p in found]
+    dirs = sorted((HERE / "out" / "waves").glob("seed*/G*_f*")) + sorted(
+        conv.glob("seed*/G*_f*"))
+    return [d for d in dirs if (d / "summary.json").exists()
+            or (d / "dump.part.gz").stat().st_size > 40e6]
 
 
 def markdown(fp: list[dict], planted_rows: list[dict], onset: dict, real: list[dict],
@@ -318,7 +325,7 @@ def markdown(fp: list[dict], planted_rows: list[dict], onset: dict, real: list[d
               "## Onset fit on synthetic curves (coverage of Γ_c ± err)", "",
               "```", json.dumps(onset, indent=1), "```", ""]
     if real:
-        cols = ["Gamma", "seed", "periods", "state", "detail", "deciding_field", "band",
+        cols = ["Gamma", "seed", "complete", "periods", "state", "detail", "deciding_field", "band",
                 "amplitude", "amplitude_spread", "n", "wavelength", "wavelength_min",
                 "wavelength_max", "s_line", "s_line_eps", "s_static", "s_state", "Vx_line",
                 "Vx_line_eps", "Vx_static", "Vx_state", "m_line", "m_line_eps", "m_state",
