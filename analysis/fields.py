@@ -57,7 +57,7 @@ def surface_profile(
         raise ValueError(f"quantile {quantile} must lie in (0, 1]")
     n, dx = bin_edges(width, bin_width)
     b = np.floor(np.mod(x, width) / dx).astype(int) % n
-    top = y
+    top = y + radius
     area = radius**2
     order = np.lexsort((top, b))
     b_s, top_s, cum = b[order], top[order], np.cumsum(area[order])

@@ -12,6 +12,7 @@ given, σ(A²) = 2Aσ(A)). For a fixed Γ_c the model is linear in (b, a), so Γ
 scanning it over a fine grid between the smallest and largest Γ and keeping the least
 squares: no starting guess, and the kink cannot trap a gradient search. Only points with
 Γ ≤ ``gamma_max`` enter (the law holds near onset; far above it the amplitude saturates).
+An onset at the edge of the sampled Γ (``bracketed`` false) is a bound, not a measurement.
 The uncertainty of Γ_c is the standard deviation of bootstrap refits: each replicate
 draws every point's A from a normal around the fitted curve's √A² with the point's spread
 (when given), or adds resampled residuals to the fitted A² (otherwise).
@@ -38,6 +39,7 @@ class OnsetFit:
     points: int          # points fitted
     replicates: int      # bootstrap replicates
     residual_rms: float  # rms of the A² residuals (amplitude units²)
+    bracketed: bool      # at least two points at Γ below Γ_c and two above
 
 
 def _fit(gamma: np.ndarray, y: np.ndarray, w: np.ndarray) -> tuple[float, float, float]:
@@ -104,5 +106,6 @@ def fit_onset(
         else:
             y_r = model + rng.choice(y - model, size=y.size, replace=True)
         boot.append(_fit(gamma, y_r, w)[0])
+    bracketed = bool((gamma < gc).sum() >= 2 and (gamma > gc).sum() >= 2)
     return OnsetFit(float(gc), float(np.std(boot, ddof=1)), a, b, int(gamma.size),
-                    replicates, float(np.sqrt(np.mean((y - model) ** 2))))
+                    replicates, float(np.sqrt(np.mean((y - model) ** 2))), bracketed)

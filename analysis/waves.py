@@ -21,34 +21,43 @@ harmonic pattern).
 
 Order parameters
 ----------------
-A band is |ε − ε_c| ≤ :data:`BAND` (at least one bin): ε_c = 1/2 (f/2), 1/4 (f/4), 0
-(static). A drifting or phase-slipping pattern spreads over the band, whose width lets a
-pattern keep its phase for about 1/(2·BAND) = 10 periods. Per wavenumber n the noise level
-is the median of Q(n', ε) over the bins outside all bands and over
-n' = n − 2 … n + 2 (:data:`NOISE_POOL`); a band's order at n is its mean
-power over that noise level, and the field's order the largest over n (the dominant n is
-where it is reached). Noise gives every ε the same expected power, so orders of noise stay
-near 1. ``unlocked`` is the largest single off-band bin over the noise (a line at a
-frequency locked to neither f/2 nor f/4).
+Powers are compared band-wide: the mean of Q(n, ·) over a window of ±:data:`BAND` cycles
+per period (at least one bin) around each ε, over the noise level of n, the median of
+Q(n', ε) over the bins outside the f/2, f/4 and static bands (|ε − ε_c| ≤ BAND for
+ε_c = 1/2, 1/4, 0) and over n' = n − 2 … n + 2 (:data:`NOISE_POOL`, so that a short run's
+few off-band bins do not make the level itself noisy). A drifting or phase-slipping
+pattern spreads over the window, whose width lets a pattern keep its phase for about
+1/(2·BAND) = 10 periods. Noise gives every ε the same expected power, so orders of noise
+stay near 1. Per field:
 
-The threshold :data:`WAVE_SIGNIFICANCE` comes from measured false-positive rates
-(bench/waves_validation.py, 2000 trials per noise model, 40 bins, K = 28 and 108 periods,
-P = 40): white noise, noise red in time (AR(1) with a correlation time of one period),
-noise whose level is modulated by the bounce (bursts after each landing), and noise on top
-of a static pattern and of a T-periodic one. :data:`STATIC_SIGNIFICANCE` and
-:data:`UNLOCKED_SIGNIFICANCE` likewise for the static band and the single-bin
-statistic. The validation's md file gives the rates.
+- ``half``, ``quarter``, ``static``: the window's order centred on ε = 1/2, 1/4, 0, the
+  largest over n;
+- ``line``: the strongest window that is a local maximum in ε with ε ≥ 2·BAND (slower
+  changes than one cycle per 10 periods count as static; the static band's tail falls off
+  monotonically and is no line), over every n; ``line_eps`` its frequency (the centroid of
+  the noise-subtracted power in the window) and ``line_n`` its wavenumber index.
+
+The thresholds :data:`WAVE_SIGNIFICANCE` and :data:`STATIC_SIGNIFICANCE` come from
+measured false-positive rates (bench/waves_validation.py, 2000 trials per noise model,
+40 bins, K = 28 and 108 periods, P = 40): white noise; noise fresh each period and frozen
+within it (a pile in flight: the worst case, since the P phases then add no independent
+samples); noise red in time (AR(1), correlation time one and ten periods); noise whose
+level is modulated by the bounce (bursts after each landing); noise on top of a strong
+static pattern and of a T-periodic one. The validation's md file gives the rates.
 
 State
 -----
-Each field is classified alone: "f/2" or "f/4" for its stronger band if that band's order
-reaches :data:`WAVE_SIGNIFICANCE`; else "other" if the static order (detail "static") or the
-unlocked order (detail "unlocked") reaches theirs; else "none". The run's state is that of
-the field with the strongest f/2 or f/4 order (the deciding field); without one, "other"
-if a field says so, else "none". A run whose surface pattern is below ``min_amplitude``
-(cm) in the decided band (f/2, f/4 or static) is "none": a frozen roughness of the grain
-scale is not a pattern. The result lists each field's orders and state, so
-that a second field's agreement can be checked.
+Each field is classified alone. If its line order reaches :data:`WAVE_SIGNIFICANCE`, the
+line's frequency decides: within :data:`LOCK` of 1/2 "f/2", of 1/4 "f/4", else "other"
+with detail "unlocked" (a pattern locked to neither, e.g. one repeating every ~3 periods;
+a pattern whose nodes slide by more than LOCK·λ per period is Doppler-shifted out of lock
+too). Else "other"/"static" if the static order reaches :data:`STATIC_SIGNIFICANCE` (a
+frozen or slowly wandering pattern); else "none". The run's state is that of the field
+with the strongest f/2 or f/4 line (the deciding field); without one, "other" if a field
+says so, else "none". A run whose ``amplitude_field`` pattern (the surface, cm) in the
+decided band is below ``min_amplitude`` is "none": a frozen roughness of the grain scale
+is not a pattern. The result lists each field's orders and state, so that a second
+field's agreement can be checked.
 
 Amplitude and wavelength
 ------------------------
@@ -151,11 +160,12 @@ def wave_order(profiles: np.ndarray, min_amplitude: float) -> WaveOrder:
 
 #: Half-width (cycles per period) of the f/2, f/4 and static bands of the folded spectrum.
 BAND = 0.05
-#: Mean band power over the noise level (largest over n) that makes a wave: above every
-#: one of 2000 trials of the worst noise model (fresh each period, frozen within it), whose
-#: largest f/2 order was 12.3 at K = 28 periods and 5.1 at K = 108.
+#: Line order (band-wide, largest over n) that makes a wave: above every one of 2000 trials
+#: of the worst noise model (fresh each period, frozen within it), whose largest line order
+#: was 13.7 at K = 28 periods and 4.8 at K = 108 (bench/results/waves_validation.md).
 WAVE_SIGNIFICANCE = 15.0
-#: Static-band order that makes a frozen (T-periodic) pattern (the same noise: 12.5).
+#: Static-band order that makes a frozen (T-periodic) pattern (the same noise: 10.7 at
+#: K = 28; noise red over one period reaches 27, in 2.6 % of trials above this).
 STATIC_SIGNIFICANCE = 15.0
 #: A line within this many cycles per period of 1/4 or 1/2 is locked to f/4 or f/2 (a
 #: pattern that slips a quarter of its cycle every 8 periods still is).
