@@ -54,10 +54,11 @@ a pattern whose nodes slide by more than LOCK·λ per period is Doppler-shifted 
 too). Else "other"/"static" if the static order reaches :data:`STATIC_SIGNIFICANCE` (a
 frozen or slowly wandering pattern); else "none". The run's state is that of the field
 with the strongest f/2 or f/4 line (the deciding field); without one, "other" if a field
-says so, else "none". A run whose ``amplitude_field`` pattern (the surface, cm) in the
-decided band is below ``min_amplitude`` is "none": a frozen roughness of the grain scale
-is not a pattern. The result lists each field's orders and state, so that a second
-field's agreement can be checked.
+says so, else "none"; ``secondary`` names the other locked band where some field's order
+there also reaches the threshold (f/2 and f/4 together). A run whose ``amplitude_field``
+pattern (the surface, cm) in the decided band is below ``min_amplitude`` is "none": a
+frozen roughness of the grain scale is not a pattern. The result lists each field's orders
+and state, so that a second field's agreement can be checked.
 
 Amplitude and wavelength
 ------------------------
@@ -436,6 +437,8 @@ class WaveClassification:
     wavelength: Wavelength          # of the band, on the deciding (else amplitude) field
     periods: int
     samples_per_period: int
+    secondary: str = ""             # the other locked band where a field's order there
+                                    # also reaches WAVE_SIGNIFICANCE (a mixed pattern)
 
     def as_dict(self, prefix: str = "wave_") -> dict[str, float | int | str]:
         """Flat scalars for observables.json (keys start with ``prefix``)."""
@@ -455,6 +458,7 @@ class WaveClassification:
             "wavelength_max": self.wavelength.wavelength_max,
             "wavelength_centroid": self.wavelength.wavelength_centroid,
             "periods": self.periods, "samples_per_period": self.samples_per_period,
+            "secondary": self.secondary,
         }
         for name, o in self.fields.items():
             out.update({f"{name}_order_half": o.half, f"{name}_order_quarter": o.quarter,
@@ -517,9 +521,12 @@ def classify(
     if state != "none" and main.amplitude < min_amplitude:
         state, detail = "none", ""
     spectrum = spectra[deciding if deciding else amplitude_field]
+    other_band = {"f/2": "quarter", "f/4": "half"}.get(state)
+    secondary = ("f/4" if state == "f/2" else "f/2") if other_band and any(
+        getattr(o, other_band) >= WAVE_SIGNIFICANCE for o in orders.values()) else ""
     return WaveClassification(
         state, detail, deciding if state != "none" else "", orders, band,
         float(BAND_CENTRES.get(band, line_eps if line_eps is not None else np.nan)),
         amplitude_field, main, amp["f/2"], amp["f/4"],
         wavelength(spectrum, band, width, line_eps),
-        spectrum.periods, spectrum.samples_per_period)
+        spectrum.periods, spectrum.samples_per_period, secondary)

@@ -269,6 +269,7 @@ def real_runs(dirs: list[Path]) -> list[dict]:
             "Gamma": params["Gamma"], "f": params["f"],
             "seed": params["seed"], "periods": c.periods, "state": c.state,
             "detail": c.detail, "deciding_field": c.deciding_field, "band": c.band,
+            "secondary": c.secondary,
             "amplitude": c.amplitude.amplitude, "amplitude_spread": c.amplitude.spread,
             "amplitude_blocks": c.amplitude.blocks,
             "amplitude_half": c.amplitude_half.amplitude,
@@ -326,8 +327,10 @@ def markdown(fp: list[dict], planted_rows: list[dict], onset: dict, real: list[d
               "```", json.dumps(onset, indent=1), "```", ""]
     if real:
         cols = ["Gamma", "seed", "complete", "periods", "state", "detail", "deciding_field", "band",
-                "amplitude", "amplitude_spread", "n", "wavelength", "wavelength_min",
-                "wavelength_max", "s_line", "s_line_eps", "s_static", "s_state", "Vx_line",
+                "secondary", "amplitude", "amplitude_spread", "amplitude_half",
+                "amplitude_quarter", "n", "wavelength", "wavelength_min",
+                "wavelength_max", "s_half", "s_quarter", "Vx_half", "Vx_quarter", "s_line",
+                "s_line_eps", "s_static", "s_state", "Vx_line",
                 "Vx_line_eps", "Vx_static", "Vx_state", "m_line", "m_line_eps", "m_state",
                 "h_line", "h_line_eps", "h_state",
                 "legacy_strobe_h_state", "legacy_strobe_Vx_order_quarter"]

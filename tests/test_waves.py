@@ -278,3 +278,13 @@ def test_noise_in_the_band_is_subtracted_from_the_amplitude():
     # the noise's own f/2-band amplitude is about √2 · 0.3 · √(0.1 / 0.5) ≈ 0.19 cm: left
     # in, it would pass for a pattern; subtracted, what remains is its fluctuation
     assert np.mean(amps) < 0.11
+
+
+def test_f2_and_f4_together_name_the_weaker_as_secondary():
+    fields, t = _fields(_f2, 108)
+    x = (np.arange(NX) + 0.5) * W / NX
+    g = np.cos(np.pi * np.floor(t) / 2 + 0.4)
+    fields["Vx"] = fields["Vx"] + 1.0 * g[:, None] * np.cos(2 * np.pi * x / W)[None, :]
+    c = classify(fields, t, W, 0.05)
+    assert (c.state, c.secondary) == ("f/2", "f/4")
+    assert classify(*_fields(_f2, 108), W, 0.05).secondary == ""
