@@ -1,0 +1,148 @@
+"""Where a run becomes stationary: the MSER truncation rule on per-period indicators.
+
+Each indicator is a series the transient shows in (the mean U per period, U just before
+each collision, the collision phase, the rms of the V_x(x) pattern per period). For one
+series x[0..n), MSER (White 1997) chooses the truncation d that minimises the squared
+standard error of the mean of what is left,
+
+    MSER(d) = Σ_{k ≥ d} (x_k − mean(x[d:]))² / (n − d)²,
+
+i.e. it drops an initial stretch as long as dropping it lowers the uncertainty of the
+steady mean more than losing its samples raises it. d is searched over the whole series
+(except the last :data:`MIN_TAIL` samples, whose variance is degenerate), and a minimum in
+the second half means the series never settles within the run. The run's transient is
+the latest of its indicators' truncation points; with a number given in the config the
+detector is skipped.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+#: The last samples are never a truncation point: the variance of 1–4 samples is noise.
+MIN_TAIL = 5
+
+
+@dataclass(frozen=True)
+class Truncation:
+    """MSER's answer for one series: samples to drop, or None where it never settles."""
+
+    d: int | None
+    n: int
+
+
+def mser(x: np.ndarray) -> Truncation:
+    """MSER truncation point of ``x`` (White 1997); ``d`` None if the minimum lies in the
+    second half of the series (it has not settled) or the series is too short."""
+    x = np.asarray(x, float)
+    x = x[np.isfinite(x)]
+    n = x.size
+    if n < 2 * MIN_TAIL:
+        return Truncation(None, n)
+    # suffix sums give every tail's mean and sum of squares in O(n)
+    s1 = np.cumsum(x[::-1])[::-1]
+    s2 = np.cumsum((x * x)[::-1])[::-1]
+    m = n - np.arange(n)  # samples left after dropping d
+    ss = s2 - s1 * s1 / m
+    stat = ss[: n - MIN_TAIL + 1] / m[: n - MIN_TAIL + 1] ** 2
+    d = int(np.argmin(stat))
+    return Truncation(d if d <= n // 2 else None, n)
+
+
+@dataclass(frozen=True)
+class Indicator:
+    """One indicator series: sample values and the times (s) they belong to."""
+
+    name: str
+    t: np.ndarray
+    values: np.ndarray
+
+
+@dataclass(frozen=True)
+class Steady:
+    """The run's steady window and how it was chosen. Times in s."""
+
+    transient: float          # start of the steady window (s); NaN if there is none
+    end: float                # end of the analysed data (s)
+    period: float
+    method: str               # "auto" (MSER) or "config"
+    reason: str               # "" when steady, else why there is no steady window
+    per_indicator: dict[str, float] = field(default_factory=dict)  # transient (s) of each
+
+    @property
+    def ok(self) -> bool:
+        return not self.reason
+
+    @property
+    def steady_periods(self) -> float:
+        return (self.end - self.transient) / self.period if self.ok else 0.0
+
+    def summary(self) -> dict[str, object]:
+        """The entries of observables.json that say which part of the run was used."""
+        out: dict[str, object] = {
+            "transient_method": self.method,
+            "transient_over_T": self.transient / self.period,
+            "transient_s": self.transient,
+            "steady_start_over_T": self.transient / self.period,
+            "steady_end_over_T": self.end / self.period,
+            "steady_periods": self.steady_periods,
+            "steady_reason": self.reason,
+        }
+        for name, value in self.per_indicator.items():
+            out[f"transient_{name}_over_T"] = value / self.period
+        return out
+
+
+def per_period_mean(name: str, t: np.ndarray, y: np.ndarray, period: float) -> Indicator:
+    """Mean of ``y`` over each whole period [kT, (k+1)T) of ``t`` (incomplete last one dropped);
+    each mean is dated at the start of its period."""
+    k = np.floor(t / period + 1e-9).astype(int)
+    n = int(np.floor(t[-1] / period + 1e-9)) if len(t) else 0
+    keep = (k >= 0) & (k < n)
+    sums = np.bincount(k[keep], weights=y[keep], minlength=n)
+    counts = np.bincount(k[keep], minlength=n)
+    with np.errstate(invalid="ignore"):
+        return Indicator(name, np.arange(n) * period, sums / counts)
+
+
+def detect(indicators: list[Indicator], end: float, period: float, transient: str | float,
+           min_steady_periods: float) -> Steady:
+    """The steady window from ``indicators`` (``transient`` "auto") or the configured number
+    of periods; no window (NaN, with a reason) if fewer than ``min_steady_periods`` remain
+    or an indicator never settles."""
+    periods = end / period
+    if transient != "auto":
+        start = float(transient) * period
+        left = (end - start) / period
+        reason = (f"too short: {left:.3g} steady periods after the configured transient of "
+                  f"{float(transient):g} < min_steady_periods = {min_steady_periods:g}"
+                  if left < min_steady_periods else "")
+        return Steady(start if not reason else float("nan"), end, period, "config", reason)
+    if periods < 2 * min_steady_periods:
+        return Steady(float("nan"), end, period, "auto",
+                      f"too short: {periods:.3g} periods < 2 × min_steady_periods = "
+                      f"{2 * min_steady_periods:g} (MSER searches the first half only)")
+    each: dict[str, float] = {}
+    unsettled = []
+    for ind in indicators:
+        good = np.isfinite(ind.values)
+        cut = mser(ind.values[good])
+        if cut.d is None:
+            unsettled.append(ind.name)
+            each[ind.name] = float("nan")
+        else:
+            each[ind.name] = float(ind.t[good][cut.d]) if cut.d > 0 else 0.0
+    if unsettled:
+        return Steady(float("nan"), end, period, "auto",
+                      f"never settles: {', '.join(unsettled)} (MSER minimum in the second "
+                      "half)", each)
+    start = max(each.values(), default=0.0)
+    left = (end - start) / period
+    if left < min_steady_periods:
+        return Steady(float("nan"), end, period, "auto",
+                      f"too short: {left:.3g} steady periods after the detected transient of "
+                      f"{start / period:.3g} < min_steady_periods = {min_steady_periods:g}",
+                      each)
+    return Steady(start, end, period, "auto", "", each)
