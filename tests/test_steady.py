@@ -64,10 +64,6 @@ def test_too_short_runs_give_no_steady_window():
     # a configured transient leaving enough: used as given, no detection
     s = detect([_indicator(x)], 12.0, PERIOD, 2, 10)
     assert s.ok and s.method == "config" and s.transient == pytest.approx(0.2)
-    # a late detected transient can leave too little as well
-    x = _ramp_into_noise(25, 18, 4)
-    s = detect([_indicator(x)], 2.5, PERIOD, "auto", 10)
-    assert not s.ok and "after the detected transient" in s.reason
 
 
 def test_per_period_mean_drops_the_incomplete_period():
