@@ -7,12 +7,22 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import find_peaks
 
+#: The plate force below which the pile counts as in flight, as a fraction of its weight
+#: M g. Measured on the 800-disk run at Γ = 2 (bench/out/convergence/seed1, 62 periods):
+#: between the last contact of one landing and the first of the next, 96.7 % of the series
+#: samples have p = 0 exactly and 98.9 % p ≤ 0.05 M g (the rest: single disks bouncing on
+#: the plate, up to 1 M g for a sample). Any ε from 0.01 to 0.1 puts the start on the
+#: same sample as the last p = 0 (median; at most 11 samples, 0.0055 T, later); ε = 1
+#: (the old M g) lands 15 samples up the rising edge. 0.05 M g, the weight of 40 of the
+#: 800 disks, tolerates a few disks left resting on the plate at low Γ.
+FLIGHT_FRACTION = 0.05
+
 
 @dataclass(frozen=True)
 class Collision:
-    """One pile–plate collision. Times in s, indices into the time series."""
+    """One pile–plate landing. Indices into the time series."""
 
-    start: int  # last sample before the peak where p is at most the pile's weight
+    start: int  # last sample before the force peak with p ≤ ε M g: the pile still in flight
     peak: int   # maximum of p(t)
     u_peak: int  # maximum of U(t) in the quarter period after the peak
 
@@ -47,21 +57,27 @@ def collision_times(
 
 def collisions(
     t: np.ndarray, p: np.ndarray, u: np.ndarray, weight: float, gamma: float, period: float,
+    flight_fraction: float = FLIGHT_FRACTION,
 ) -> list[Collision]:
-    """Each collision's start, force peak and the following peak of U(t).
+    """The landings among the collisions of :func:`collision_times`: start, peak, U peak.
 
-    The start is the last sample before the force peak at which p ≤ M g: the pile was in
-    flight (or merely resting) just before it. The U peak is the maximum of U within a
-    quarter period after the force peak, where the sharp rise of U ends.
+    The start is where the force first rises from flight: the last sample before the force
+    peak (and after the previous one) with p ≤ ``flight_fraction`` · M g. A force peak with
+    no such sample since the previous peak had no flight before it and is not a landing
+    (the plate starting to push the resting pile at t ≈ 0.03 T). The U peak is the maximum
+    of U within a quarter period after the force peak, where the sharp rise of U ends.
     """
     dt = float(np.median(np.diff(t)))
     window = max(1, int(0.25 * period / dt))
     out = []
+    previous = 0
     for k in collision_times(t, p, weight, gamma, period):
-        below = np.nonzero(p[:k] <= weight)[0]
-        start = int(below[-1]) if below.size else 0
-        stop = min(len(u), k + window)
-        out.append(Collision(start, int(k), int(k + np.argmax(u[k:stop]))))
+        flight = np.nonzero(p[previous:k] <= flight_fraction * weight)[0]
+        if flight.size:
+            start = previous + int(flight[-1])
+            stop = min(len(u), k + window)
+            out.append(Collision(start, int(k), int(k + np.argmax(u[k:stop]))))
+        previous = int(k)
     return out
 
 
@@ -71,12 +87,32 @@ def rise_times(t: np.ndarray, u: np.ndarray, events: list[Collision]) -> np.ndar
     return np.array([t[c.start + int(np.argmax(du[c.start:c.u_peak + 1]))] for c in events])
 
 
+def bottom_layer_vy(
+    x: np.ndarray, y: np.ndarray, vy: np.ndarray, mass: np.ndarray, width: float,
+    bin_width: float, depth: float,
+) -> float:
+    """Mass-weighted mean v_y (cm/s) of the layer that lands first: the disks less than
+    ``depth`` (cm) above the lowest disk of their x bin (``bin_width`` cm)."""
+    n = max(1, int(round(width / bin_width)))
+    b = np.floor(np.mod(x, width) / (width / n)).astype(int) % n
+    lowest = np.full(n, np.inf)
+    np.minimum.at(lowest, b, y)
+    sel = y - lowest[b] < depth
+    return float(np.sum(mass[sel] * vy[sel]) / np.sum(mass[sel]))
+
+
 def collision_velocity(
-    t: np.ndarray, com_y: np.ndarray, v_plate: np.ndarray, events: list[Collision],
+    t_start: np.ndarray, t_snap: np.ndarray, vy_snap: np.ndarray, v_plate: np.ndarray,
+    gravity: float,
 ) -> np.ndarray:
-    """Pile–plate approach speed (cm/s) at each collision's start: v_plate − v_com."""
-    v_com = np.gradient(com_y, t)
-    return np.array([v_plate[c.start] - v_com[c.start] for c in events])
+    """Approach speed (cm/s) of the landing layer onto the plate at each collision start.
+
+    The layer's mean v_y at the snapshot before the start (``t_snap``, ``vy_snap``) is
+    carried to the start by free fall (the layer is in flight in between), and taken
+    relative to the plate's velocity there: v_plate(t_start) − v_y(t_start) > 0.
+    """
+    v_land = np.asarray(vy_snap) - gravity * (np.asarray(t_start) - np.asarray(t_snap))
+    return np.asarray(v_plate) - v_land
 
 
 def collision_intervals(

@@ -27,42 +27,64 @@ def half_life(t: np.ndarray, y: np.ndarray) -> float:
 
 
 def aligned_decay(
-    u: np.ndarray, peaks: np.ndarray, length: int,
-) -> tuple[np.ndarray, np.ndarray]:
-    """U_a: U(t) segments starting at each peak, each divided by its peak value.
+    u: np.ndarray, starts: np.ndarray, stops: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """U_a: the segments u[start:stop] (one per collision, of varying length), each
+    divided by its first value (the U peak), averaged lag by lag.
 
-    Returns (mean over segments, the segments themselves, shape (n_peaks, length)); a
-    segment that runs past the end of ``u`` is dropped.
+    Returns (mean over the segments that reach each lag, how many do, the segments padded
+    with NaN to the longest, shape (n_segments, longest)).
     """
-    segs = np.array([u[k:k + length] / u[k] for k in peaks if k + length <= len(u)])
-    if segs.size == 0:
-        return np.full(length, np.nan), np.empty((0, length))
-    return segs.mean(axis=0), segs
+    length = max((int(b - a) for a, b in zip(starts, stops, strict=True)), default=0)
+    segs = np.full((len(starts), length), np.nan)
+    for row, (a, b) in enumerate(zip(starts, stops, strict=True)):
+        segs[row, : b - a] = u[a:b] / u[a]
+    count = np.isfinite(segs).sum(axis=0)
+    with np.errstate(invalid="ignore"):
+        mean = np.nansum(segs, axis=0) / count
+    return mean, count, segs
+
+
+def above_floor(segments: np.ndarray) -> np.ndarray:
+    """Each aligned segment as (U_a − floor)/(1 − floor), the floor being its last value
+    (U just before the next impact): 1 at the U peak, 0 at the next collision's start."""
+    out = np.full_like(segments, np.nan)
+    for row, seg in enumerate(segments):
+        good = seg[np.isfinite(seg)]
+        if good.size > 1 and good[0] != good[-1]:
+            out[row, : good.size] = (good - good[-1]) / (good[0] - good[-1])
+    return out
 
 
 class VelocityAutocorrelation:
-    """Streaming c(τ) = <v_x,i(t0) v_x,i(t0 + τ)>, averaged over disks and time origins.
+    """Streaming c(τ) = <v_x,i(t0) v_x,i(t0 + τ)>, kept per time origin t0.
 
-    Feed frames in order with :meth:`add`; memory holds ``max_lag + 1`` frames of v_x,
-    never the whole trajectory.
+    Feed frames in order with :meth:`add`; memory holds ``max_lag + 1`` frames of v_x and
+    one row of max_lag + 1 particle averages per origin, never the whole trajectory, so
+    that the origins can be chosen afterwards (the steady ones, one phase per period).
     """
 
     def __init__(self, max_lag: int):
         self.max_lag = max_lag
         self.buffer: list[np.ndarray] = []
-        self.total = np.zeros(max_lag + 1)
-        self.count = np.zeros(max_lag + 1)
+        self.rows: list[np.ndarray] = []  # rows[origin][lag] = <v(origin) v(origin + lag)>
 
     def add(self, vx: np.ndarray) -> None:
         self.buffer.append(np.asarray(vx, float))
         if len(self.buffer) > self.max_lag + 1:
             self.buffer.pop(0)
-        now = self.buffer[-1]
+        self.rows.append(np.full(self.max_lag + 1, np.nan))
+        now, newest = self.buffer[-1], len(self.rows) - 1
         for lag, past in enumerate(reversed(self.buffer)):
-            self.total[lag] += float(np.mean(past * now))
-            self.count[lag] += 1
+            self.rows[newest - lag][lag] = float(np.mean(past * now))
 
-    def result(self) -> np.ndarray:
-        """c(lag) for lag = 0 … max_lag frames (NaN where no pair was seen)."""
+    def result(self, origins: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """(c(lag), number of origins averaged at each lag) for lag = 0 … max_lag frames,
+        over the origins where the boolean mask ``origins`` (one per frame added) is true;
+        NaN where no pair was seen."""
+        table = np.array(self.rows).reshape(len(self.rows), self.max_lag + 1)
+        if origins is not None:
+            table = table[np.asarray(origins, bool)]
+        count = np.isfinite(table).sum(axis=0)
         with np.errstate(invalid="ignore"):
-            return self.total / self.count
+            return np.nansum(table, axis=0) / count, count

@@ -8,9 +8,14 @@ standard error of the mean of what is left,
     MSER(d) = Σ_{k ≥ d} (x_k − mean(x[d:]))² / (n − d)²,
 
 i.e. it drops an initial stretch as long as dropping it lowers the uncertainty of the
-steady mean more than losing its samples raises it. d is searched over the whole series
-(except the last :data:`MIN_TAIL` samples, whose variance is degenerate), and a minimum in
-the second half means the series never settles within the run. The run's transient is
+steady mean more than losing its samples raises it. d is searched over the first half of
+the series only; a minimum at the half-way edge (the last :data:`EDGE` of the search)
+means the statistic still falls there: the series never settles within the run. The
+whole-series minimum is not used: the real indicators wander slowly (the wave amplitude
+on a ~10-period scale) and a quiet last stretch then wins — measured on the 800-disk
+Γ = 2 run (78 periods), the global minimum of U per period and of the wave rms lay at
+52 periods, the first-half minima at 15 and 19, where the picture shows them settle.
+The run's transient is
 the latest of its indicators' truncation points; with a number given in the config the
 detector is skipped.
 """
@@ -21,8 +26,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-#: The last samples are never a truncation point: the variance of 1–4 samples is noise.
+#: Fewer samples than this are not searched (the variance of a handful is noise).
 MIN_TAIL = 5
+#: A minimum in the last twentieth of the search range (at least one sample) counts as
+#: being at its edge.
+EDGE = 0.05
 
 
 @dataclass(frozen=True)
@@ -34,8 +42,8 @@ class Truncation:
 
 
 def mser(x: np.ndarray) -> Truncation:
-    """MSER truncation point of ``x`` (White 1997); ``d`` None if the minimum lies in the
-    second half of the series (it has not settled) or the series is too short."""
+    """MSER truncation point of ``x`` (White 1997) searched over its first half; ``d`` None
+    if the minimum lies at the half-way edge (never settles) or the series is too short."""
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
     n = x.size
@@ -44,11 +52,11 @@ def mser(x: np.ndarray) -> Truncation:
     # suffix sums give every tail's mean and sum of squares in O(n)
     s1 = np.cumsum(x[::-1])[::-1]
     s2 = np.cumsum((x * x)[::-1])[::-1]
-    m = n - np.arange(n)  # samples left after dropping d
-    ss = s2 - s1 * s1 / m
-    stat = ss[: n - MIN_TAIL + 1] / m[: n - MIN_TAIL + 1] ** 2
+    half = n // 2
+    m = (n - np.arange(n))[: half + 1]  # samples left after dropping d
+    stat = (s2[: half + 1] - s1[: half + 1] ** 2 / m) / m**2
     d = int(np.argmin(stat))
-    return Truncation(d if d <= n // 2 else None, n)
+    return Truncation(d if d < half - max(1, int(EDGE * half)) + 1 else None, n)
 
 
 @dataclass(frozen=True)
@@ -136,8 +144,8 @@ def detect(indicators: list[Indicator], end: float, period: float, transient: st
             each[ind.name] = float(ind.t[good][cut.d]) if cut.d > 0 else 0.0
     if unsettled:
         return Steady(float("nan"), end, period, "auto",
-                      f"never settles: {', '.join(unsettled)} (MSER minimum in the second "
-                      "half)", each)
+                      f"never settles: {', '.join(unsettled)} (MSER statistic still falling "
+                      "at half the run)", each)
     start = max(each.values(), default=0.0)
     left = (end - start) / period
     if left < min_steady_periods:

@@ -20,6 +20,10 @@ relax:
 vibrate:
   periods: 10
 
+analysis:  # too short to measure a transient: skip two periods, keep at least five
+  transient: 2
+  min_steady_periods: 5
+
 figures:
   system: main
   U_t_gammas: [2.0, 3.0]

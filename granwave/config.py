@@ -145,6 +145,24 @@ def shortest_contact(cfg: dict[str, Any]) -> float:
     return physics.contact_time(c["k_n"], c["gamma_n"], physics.reduced_mass(m, m))
 
 
+def _steady_problems(cfg: dict[str, Any]) -> list[str]:
+    """A run length that cannot leave ``analysis.min_steady_periods`` steady periods."""
+    periods = cfg["vibrate"]["periods"]
+    transient, need = cfg["analysis"]["transient"], cfg["analysis"]["min_steady_periods"]
+    if transient == "auto":
+        if periods < 2 * need:
+            return [f"config key 'vibrate.periods' = {periods!r} is too short for "
+                    f"analysis.transient = 'auto' with analysis.min_steady_periods = {need!r}: "
+                    f"the transient is searched in the first half, so periods must be at least "
+                    f"{2 * need:g} (or set a numeric analysis.transient)"]
+    elif periods - transient < need:
+        return [f"config key 'vibrate.periods' = {periods!r} leaves {periods - transient:g} "
+                f"periods after analysis.transient = {transient!r}; at least "
+                f"analysis.min_steady_periods = {need!r} are needed, so periods must be at "
+                f"least {transient + need:g}"]
+    return []
+
+
 def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
     """Checks a schema cannot express: they need several values at once."""
     problems: list[str] = []
@@ -193,6 +211,7 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
                 f"config keys 'systems.{name}.Gamma' = {sysc['Gamma']!r} / "
                 f"'systems.{name}.f' = {sysc['f']!r} have values equal to 6 digits"
             )
+    problems += _steady_problems(cfg)
     eng = cfg["engine"]
     if eng["name"] == "liggghts" and eng["frame"] == "lab":
         problems.append("config key 'engine.frame' = 'lab' is impossible with liggghts: its "

@@ -279,20 +279,29 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 0.4
-      transient_periods:
+      transient:
         description: >
-          Periods ignored at the start of vibration (the first take-off from rest) by
-          c(t) and the stroboscopic wave analysis.
+          Start of the steady part of each run, in periods: "auto" measures it from the
+          run's own data (the latest MSER truncation point of U per period, U before each
+          landing, the landing phase and the V_x pattern's rms; analysis/steady.py), a
+          number ≥ 0 fixes it. Every per-collision and per-snapshot observable uses only
+          what follows it.
+        oneOf:
+          - {type: string, enum: [auto]}
+          - {type: number, minimum: 0}
+        default: auto
+      min_steady_periods:
+        description: >
+          Fewest steady periods a run must keep after its transient; with fewer its
+          observables are NaN with a ``steady_reason``. With transient "auto" a run needs
+          twice this many periods (MSER looks for the transient in the first half only).
         type: number
-        minimum: 0
-        default: 2
-      skip_collisions:
-        description: Collisions ignored at the start (the first landing follows rest).
-        type: integer
-        minimum: 0
-        default: 1
+        exclusiveMinimum: 0
+        default: 10
       n_collisions:
-        description: Collisions averaged by the field correlations.
+        description: >
+          Fewest steady landings the field correlations need; they average all steady
+          landings (the SPEC's 10 at least), else they are NaN.
         type: integer
         minimum: 1
         default: 10
@@ -306,6 +315,14 @@ properties:
         type: number
         exclusiveMinimum: 0
         default: 2
+      autocorrelation_origins:
+        description: >
+          Time origins of the c(t) shown as ``c``: "all" steady snapshots or only the
+          "strobe" ones (one phase per period); c_t.csv holds both, with and without the
+          bin means removed.
+        type: string
+        enum: [all, strobe]
+        default: all
       wave_min_amplitude:
         description: >
           Smallest rms stroboscopic height pattern (cm) called a wave: half a mean radius.

@@ -27,6 +27,8 @@ def tiny_config(**overrides) -> dict:
         "systems": {"tiny": {"W": 2.0, "N": 40, "Gamma": [3.0], "f": [10.0]}},
         "relax": {"steps": 300000},
         "vibrate": {"periods": 1.0},
+        # engine tests run a fraction of a period: no steady part is asked for
+        "analysis": {"transient": 0, "min_steady_periods": 0.05},
         "figures": {"system": "tiny", "U_t_gammas": [3.0], "U_a_gammas": [3.0],
                     "c_t_gammas": [3.0], "spacetime_gamma": 3.0},
     }

@@ -93,8 +93,9 @@ def test_quick_profile_observables_are_physical(quick_run):
     t = pd.read_csv(quick_run / "results" / "aggregate.csv").set_index(["system", "Gamma"])
     g2 = t.loc[("main", 2.0)]
     # Γ = 2 is below the first period doubling of an inelastic pile (Γ ≈ 3.7): one impact
-    # per period, so 10 periods give 9 collisions after the skipped first landing
-    assert g2["n_collisions"] >= 8
+    # per period: after the quick profile's 2-period transient 7 landings have a next one
+    # to end their U_a segment
+    assert g2["n_collisions"] >= 6
     assert g2["collision_period_over_T"] == pytest.approx(1.0, abs=0.05)
     for _, row in t.iterrows():
         # SPEC.md: the p(t) peaks coincide with the sharp rises of U(t) (within T/10)
