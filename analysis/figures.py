@@ -55,61 +55,94 @@ def _by_gamma(table: pd.DataFrame, opts: dict[str, Any]) -> pd.DataFrame:
     return mean
 
 
+def _transient(run: Path) -> tuple[float, str]:
+    """The run's transient (periods; NaN if it has no steady part) and why not."""
+    obs = json.loads((run / "observables.json").read_text())
+    return float(obs["transient_over_T"]), obs.get("steady_reason", "")
+
+
 def fig_u_t(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """Fig. 1: U(t)/(2πAf) over the first periods for the chosen Γ (offset), with p(t)."""
+    """Fig. 1: U(t)/(2πAf) over the first periods for the chosen Γ (offset), with p(t);
+    each run's transient is shaded up to its end (dashed line)."""
     fig, (ax_u, ax_p) = plt.subplots(2, 1, sharex=True, figsize=(7, 5.5),
                                      gridspec_kw={"height_ratios": [2, 1]})
     offset = 0.0
     for gamma in opts["U_t_gammas"]:
-        d = pd.read_csv(_run(results, opts, table, gamma) / "U_p.csv")
+        run = _run(results, opts, table, gamma)
+        d = pd.read_csv(run / "U_p.csv")
         d = d[d["t_over_T"] <= opts["periods_shown"]]
-        ax_u.plot(d["t_over_T"], d["U"] + offset, lw=0.8,
-                  label=f"Γ = {gamma:g}" + (f" (+{offset:.2f})" if offset else ""))
-        ax_p.plot(d["t_over_T"], d["p_per_width"], lw=0.6, label=f"Γ = {gamma:g}")
+        transient, reason = _transient(run)
+        note = f"transient {transient:.1f} T" if np.isfinite(transient) else reason[:30]
+        (line,) = ax_u.plot(d["t_over_T"], d["U"] + offset, lw=0.8,
+                            label=f"Γ = {gamma:g}" + (f" (+{offset:.2f})" if offset else "")
+                            + f": {note}")
+        ax_p.plot(d["t_over_T"], d["p_per_width"], lw=0.6, color=line.get_color(),
+                  label=f"Γ = {gamma:g}")
+        if np.isfinite(transient):
+            for ax in (ax_u, ax_p):
+                ax.axvline(transient, color=line.get_color(), ls="--", lw=1)
+            ax_u.axvspan(0, min(transient, opts["periods_shown"]), ymin=0, ymax=1,
+                         color=line.get_color(), alpha=0.06)
         offset += 1.2 * float(d["U"].max())
     ax_u.set_ylabel("U / (2πAf)")
-    ax_u.legend(frameon=False)
+    ax_u.legend(frameon=False, fontsize=8)
     ax_p.set_ylabel("p(t) / W  (dyn/cm)")
     ax_p.set_xlabel("t / T")
     ax_p.legend(frameon=False)
-    ax_u.set_title(f"Mean horizontal speed and plate force, system '{opts['system']}'")
+    ax_u.set_title(f"Mean horizontal speed and plate force, system '{opts['system']}' "
+                   "(shaded: transient)")
     return fig
 
 
 def fig_spacetime(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """Fig. 2: V_x(x, t)/(2πAf) as a space–time image."""
+    """Fig. 2: V_x(x, t)/(2πAf) as a space–time image; the transient's end dashed."""
     gamma = opts["spacetime_gamma"]
-    d = np.load(_run(results, opts, table, gamma) / "fields.npz")
+    run = _run(results, opts, table, gamma)
+    d = np.load(run / "fields.npz")
     fig, ax = plt.subplots(figsize=(6.5, 5))
     lim = float(np.nanpercentile(np.abs(d["Vx"]), 99)) or 1.0
     dx = float(d["x"][1] - d["x"][0]) if d["x"].size > 1 else 1.0
+    width = float(d["x"][-1] + dx / 2)
     im = ax.imshow(d["Vx"], origin="lower", aspect="auto", cmap="RdBu_r", vmin=-lim, vmax=lim,
-                   extent=[0, d["x"][-1] + dx / 2, d["t_over_T"][0], d["t_over_T"][-1]])
+                   extent=[0, width, d["t_over_T"][0], d["t_over_T"][-1]])
     fig.colorbar(im, ax=ax, label="V_x / (2πAf)")
+    transient, reason = _transient(run)
+    if np.isfinite(transient):
+        ax.axhline(transient, color="k", ls="--", lw=1.2)
+        ax.text(0.02 * width, transient, f" end of transient ({transient:.1f} T)",
+                va="bottom", fontsize=8)
     ax.set_xlabel("x (cm)")
     ax.set_ylabel("t / T")
-    ax.set_title(f"Horizontal velocity field, Γ = {gamma:g}")
+    ax.set_title(f"Horizontal velocity field, Γ = {gamma:g}"
+                 + ("" if np.isfinite(transient) else f" ({reason[:40]})"))
     return fig
 
 
 def fig_u_a(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """Fig. 3: U_a(t), aligned and peak-normalised, with the half-life τ marked."""
+    """Fig. 3: U_a(t), aligned and peak-normalised over the steady landings, with the
+    half-life τ marked; dashed: the decay above the pre-impact floor and its τ_floor."""
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for gamma in opts["U_a_gammas"]:
         run = _run(results, opts, table, gamma)
         d = pd.read_csv(run / "U_a.csv")
         obs = json.loads((run / "observables.json").read_text())
-        tau = obs["tau_over_T"]
+        tau, tau_f = obs["tau_over_T"], obs["tau_floor_over_T"]
         text = (f"τ/T = {tau:.3f}" if np.isfinite(tau)
                 else f"τ/T > {obs['tau_lower_bound_over_T']:.2f}")
+        text += f", τ_floor/T = {tau_f:.3f}, {obs['n_decay_segments']} landings"
+        # lags that at least half of the segments reach
+        d = d[d["n_segments"] >= d["n_segments"].max() / 2] if len(d) else d
         (line,) = ax.plot(d["t_over_T"], d["U_a"], label=f"Γ = {gamma:g}: {text}")
+        ax.plot(d["t_over_T"], d["U_a_floor"], ls="--", lw=0.8, color=line.get_color())
         if np.isfinite(tau):
             ax.plot([tau], [0.5], "o", color=line.get_color())
+        if np.isfinite(tau_f):
+            ax.plot([tau_f], [0.5], "s", mfc="none", color=line.get_color())
     ax.axhline(0.5, color="0.7", lw=0.8, ls="--")
     ax.set_xlabel("t / T after the U peak")
-    ax.set_ylabel("U_a")
-    ax.set_title("Aligned decay of U after each collision (τ: half-life)")
-    ax.legend(frameon=False)
+    ax.set_ylabel("U_a  (dashed: (U_a − floor)/(1 − floor))")
+    ax.set_title("Aligned decay of U after each steady landing (τ: half-life)")
+    ax.legend(frameon=False, fontsize=7)
     return fig
 
 
@@ -167,15 +200,24 @@ def fig_phase(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.F
 
 
 def fig_c_t(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """c(t)/c(0), the horizontal velocity autocorrelation."""
+    """c(t)/c(0) over the steady origins: the SPEC's particle average (solid) and the
+    single-particle memory with each bin's mean V_x removed (dashed)."""
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    origins = ""
     for gamma in opts["c_t_gammas"]:
-        d = pd.read_csv(_run(results, opts, table, gamma) / "c_t.csv")
-        ax.plot(d["t_over_T"], d["c_norm"], label=f"Γ = {gamma:g}")
+        run = _run(results, opts, table, gamma)
+        d = pd.read_csv(run / "c_t.csv")
+        obs = json.loads((run / "observables.json").read_text())
+        origins = obs.get("c_origins", "all")
+        fluct = "c_fluct_norm" if origins == "all" else "c_fluct_strobe_norm"
+        (line,) = ax.plot(d["t_over_T"], d["c_norm"],
+                          label=f"Γ = {gamma:g} ({obs.get('c_n_origins', 0)} origins)")
+        ax.plot(d["t_over_T"], d[fluct], ls="--", color=line.get_color())
     ax.axhline(0, color="0.7", lw=0.8)
     ax.set_xlabel("t / T")
-    ax.set_ylabel("c(t) / c(0)")
-    ax.set_title("Horizontal velocity autocorrelation <v_x(0) v_x(t)>")
+    ax.set_ylabel("c(t) / c(0)   (dashed: bin means removed)")
+    ax.set_title("Horizontal velocity autocorrelation <v_x(0) v_x(t)>, origins: "
+                 + ("every steady snapshot" if origins == "all" else "one phase per period"))
     ax.legend(frameon=False)
     return fig
 
