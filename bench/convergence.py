@@ -17,12 +17,19 @@ bench/results/convergence.{csv,json,md,png}.
 from __future__ import annotations
 
 import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from analysis.fields import FIELD_NAMES  # noqa: E402
+from analysis.pipeline import analyse_run  # noqa: E402
+from bench.common import write_results  # noqa: E402
 from decks import stages  # noqa: E402
 from granwave.config import Point, load_config, relax_params, vibrate_params  # noqa: E402
 
@@ -74,8 +81,101 @@ def simulate(workers: int = 2) -> None:
         list(pool.map(vibrated, *zip(*jobs, strict=True)))
 
 
+#: The observables whose convergence is judged.
+OBSERVABLES = (*(f"r_{n}" for n in FIELD_NAMES), "tau_over_T", "tau_floor_over_T", "peak_U",
+               "collision_velocity", "wave_order_half", "wave_order_quarter")
+#: What is recorded beside them: which part of the run they average.
+CONTEXT = ("transient_over_T", "steady_periods", "n_collisions", "n_correlation_collisions",
+           "steady_reason", "wave_state", "tau_censored")
+
+
+def analyse_cut(seed: int, gamma: float, periods: int) -> dict:
+    """The pipeline's observables of one run cut at ``periods`` (outputs thrown away)."""
+    run = OUT / f"seed{seed}" / Point("main", seed, gamma, 10.0).key
+    with tempfile.TemporaryDirectory() as tmp:
+        obs = analyse_run(run, config()["analysis"], until_periods=periods, out_dir=Path(tmp))
+    return {"seed": seed, "Gamma": gamma, "periods": periods,
+            **{k: obs.get(k, np.nan) for k in (*OBSERVABLES, *CONTEXT)}}
+
+
+def verdicts(table: pd.DataFrame) -> pd.DataFrame:
+    """Per Γ and observable: seed means at 60 and 120 periods, the seed-to-seed std at 120
+    and whether |mean(120) − mean(60)| ≤ std(120) (converged)."""
+    rows = []
+    for gamma, g in table.groupby("Gamma"):
+        for name in OBSERVABLES:
+            at = {n: g.loc[g["periods"] == n, name].astype(float) for n in CUTS}
+            m60, m120, sd = at[60].mean(), at[120].mean(), at[120].std(ddof=1)
+            ok = bool(np.isfinite(m60) and np.isfinite(m120) and np.isfinite(sd)
+                      and abs(m120 - m60) <= sd)
+            rows.append({"Gamma": gamma, "observable": name, "mean_30": at[30].mean(),
+                         "mean_60": m60, "mean_120": m120, "std_120": sd,
+                         "seeds_120": int(at[120].notna().sum()),
+                         "change_60_120": m120 - m60, "converged": ok})
+    return pd.DataFrame(rows)
+
+
+def figure(table: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(4, 4, figsize=(14, 11), sharex=True)
+    for ax, name in zip(axes.flat, OBSERVABLES, strict=False):
+        for (gamma, seed), g in table.groupby(["Gamma", "seed"]):
+            colour = {2.0: "tab:blue", 3.0: "tab:orange", 4.0: "tab:green"}.get(gamma, "k")
+            ax.plot(g["periods"], g[name], "o-", color=colour, alpha=0.7, lw=0.8,
+                    label=f"Γ = {gamma:g}" if seed == SEEDS[0] else None)
+        ax.set_title(name, fontsize=9)
+        ax.set_xscale("log")
+        ax.set_xticks(CUTS, [str(c) for c in CUTS])
+    axes.flat[0].legend(frameon=False, fontsize=8)
+    for ax in axes.flat[len(OBSERVABLES):]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("periods analysed")
+    fig.suptitle("Steady observables against run length, 3 seeds (lines) per Γ")
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+def analyse() -> None:
+    """Analyse every finished run at each cut; write bench/results/convergence.*."""
+    jobs = [(s, g, n) for g in GAMMAS for s in SEEDS for n in CUTS
+            if (OUT / f"seed{s}" / Point("main", s, g, 10.0).key / "summary.json").exists()]
+    table = pd.DataFrame([analyse_cut(*job) for job in jobs])
+    verdict = verdicts(table)
+    from bench.common import RESULTS
+
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    figure(table, RESULTS / "convergence.png")
+    runs = table[table["periods"] == PERIODS][["Gamma", "seed", "transient_over_T",
+                                                "steady_periods", "n_collisions",
+                                                "steady_reason"]]
+    overall = verdict.groupby("observable", sort=False)["converged"].all()
+    lines = [
+        "# Convergence of the steady observables", "",
+        f"Main system (W = 16, N = 800, f = 10 Hz), dt = 1e-6 s, seeds {list(SEEDS)}; each run "
+        f"analysed over its first {', '.join(map(str, CUTS))} periods by analyse_run "
+        "(transient auto, measured per cut). Converged: |mean(120) − mean(60)| ≤ the "
+        "seed-to-seed std at 120 periods.", "",
+        "## Transient and steady landings per run (120 periods)", "",
+        runs.to_markdown(index=False, floatfmt=".3g"), "",
+        "## Verdict per observable and Γ", "",
+        verdict.to_markdown(index=False, floatfmt=".3g"), "",
+        "## Converged at every Γ", "",
+        *(f"- {name}: {'yes' if ok else 'no'}" for name, ok in overall.items()),
+    ]
+    table.to_csv(RESULTS / "convergence_runs.csv", index=False)
+    write_results("convergence", verdict, "\n".join(lines),
+                  {"runs": table.to_dict("records"), "cuts": list(CUTS)})
+
+
 if __name__ == "__main__":
     if sys.argv[1:] == ["simulate"]:
         simulate()
+    elif sys.argv[1:] == ["analyse"]:
+        analyse()
     else:
         raise SystemExit("usage: convergence.py simulate | analyse")
