@@ -7,7 +7,13 @@ import pytest
 
 from analysis import events as ev
 from analysis.fields import binned_fields, fill_periodic, periodic_derivative
-from analysis.stats import VelocityAutocorrelation, aligned_decay, half_life, pearson
+from analysis.stats import (
+    VelocityAutocorrelation,
+    above_floor,
+    aligned_decay,
+    half_life,
+    pearson,
+)
 from analysis.waves import SIGNIFICANCE, wave_order
 
 
@@ -63,16 +69,24 @@ def test_half_life_of_planted_exponential():
     assert np.isnan(half_life(t, np.ones_like(t)))
 
 
-def test_aligned_decay_normalises_and_averages():
+def test_aligned_decay_normalises_and_counts_variable_segments():
     t = np.arange(1000) * 1e-3
     u = np.zeros_like(t)
-    peaks = [100, 400, 700]
+    peaks, stops = [100, 400, 700], [350, 700, 900]  # cut at each next start: 250, 300, 200
     for k, amp in zip(peaks, [1.0, 3.0, 0.5], strict=True):
         u[k:k + 300] = amp * np.exp(-(t[k:k + 300] - t[k]) / 0.05)
-    mean, segs = aligned_decay(u, np.array(peaks), 300)
+    mean, count, segs = aligned_decay(u, np.array(peaks), np.array(stops))
     assert segs.shape == (3, 300)
+    np.testing.assert_array_equal(count[[0, 199, 200, 249, 250, 299]], [3, 3, 2, 2, 1, 1])
     np.testing.assert_allclose(mean, np.exp(-t[:300] / 0.05), rtol=1e-12)
     assert half_life(t[:300], mean) == pytest.approx(0.05 * np.log(2), abs=1e-4)
+
+
+def test_decay_above_the_floor_runs_from_one_to_zero():
+    seg = np.array([[1.0, 0.8, 0.6, 0.5, np.nan], [1.0, 0.9, 0.7, 0.6, 0.4]])
+    out = above_floor(seg)
+    np.testing.assert_allclose(out[0, :4], [1.0, 0.6, 0.2, 0.0])
+    np.testing.assert_allclose(out[1], [1.0, 5 / 6, 0.5, 1 / 3, 0.0])
 
 
 def test_velocity_autocorrelation_of_planted_oscillation():
@@ -81,11 +95,29 @@ def test_velocity_autocorrelation_of_planted_oscillation():
     phases = rng.uniform(0, 2 * np.pi, 5000)
     w = 2 * np.pi / 20  # period of 20 frames
     for k in range(200):
-        acf.add(np.cos(w * k + phases))
-    c = acf.result()
-    # <cos(φ) cos(φ + wτ)> over random φ = cos(wτ) / 2
+        acf.add(np.cos(w * k + phases) * (3.0 if k < 50 else 1.0))
+    # <cos(φ) cos(φ + wτ)> over random φ = cos(wτ) / 2, from the origins after the first 50
+    steady = np.arange(200) >= 50
+    c, count = acf.result(steady)
     np.testing.assert_allclose(c, 0.5 * np.cos(w * np.arange(11)), atol=0.02)
+    np.testing.assert_array_equal(count, 150 - np.arange(11))
     assert len(acf.buffer) == 11  # memory bounded by the lag, not by the frames
+    # one origin per 20 frames (one phase of the oscillation)
+    c_phase, n_phase = acf.result(steady & (np.arange(200) % 20 == 0))
+    assert n_phase[0] == 7  # frames 60, 80, …, 180
+    np.testing.assert_allclose(c_phase, 0.5 * np.cos(w * np.arange(11)), atol=0.03)
+
+
+def test_fields_are_mass_weighted():
+    # two disks per bin, masses 3 and 1, v_x +1 and −1: V_x = 0.5 (a plain mean gives 0)
+    x = np.array([0.1, 0.2, 1.1, 1.2])
+    mass = np.array([3.0, 1.0, 3.0, 1.0])
+    f = binned_fields(x, np.array([1.0, 2.0, 1.0, 2.0]), np.array([1.0, -1, 1, -1]),
+                      np.array([2.0, 6, 2, 6]), mass, 2.0, 1.0)
+    np.testing.assert_allclose(f["Vx"], [0.5, 0.5])
+    np.testing.assert_allclose(f["Vy"], [3.0, 3.0])
+    np.testing.assert_allclose(f["h"], [1.25, 1.25])
+    np.testing.assert_allclose(f["m"], [2.0, 2.0])  # number, not mass, per length
 
 
 def _profiles(pattern, periods=28, n=40, noise=0.0, seed=0):
@@ -140,22 +172,62 @@ def test_frozen_pattern_is_other_and_tiny_wave_is_none():
     assert wave_order(_profiles(lambda k, x: 0.01 * (-1) ** k * _mode(x)), 0.05).state == "none"
 
 
-def test_collisions_from_planted_impacts():
+def _planted_force(gamma=3.0, weight=100.0):
+    """p(t), U(t) with 9 landing slots a period apart: a linear force rise from a foot
+    2 ms before each peak, a secondary peak (a pile's internal collision, 6 M g) 0.1 T
+    after it, slot 4 replaced by a carrying bump of 2.5 M g (between M g and (1 + Γ) M g),
+    a flight force of 0.02 M g (a few disks left on the plate), and U rising steepest
+    3 ms after each force peak."""
     period, dt = 0.1, 5e-5
     t = np.arange(0, 1.0, dt)
-    weight, gamma = 100.0, 3.0
-    p = np.zeros_like(t)
-    u = np.zeros_like(t)
-    impacts = [0.137 + period * k for k in range(9)]
+    p = np.full_like(t, 0.02 * weight)
+    u = np.full_like(t, 0.05)
+    slots = [0.137 + period * k for k in range(9)]
+    impacts = [ti for k, ti in enumerate(slots) if k != 4]
     for ti in impacts:
-        p += 20 * weight * np.exp(-(((t - ti) / 5e-4) ** 2))  # a sharp force peak
-        u += np.where(t >= ti, np.exp(-(t - ti) / 0.01), 0) * (t < ti + 0.08)
-    p += 0.5 * weight * (np.sin(2 * np.pi * t / period) > 0)  # carrying force below (1+Γ)Mg
+        rise = (t >= ti - 2e-3) & (t <= ti)
+        p[rise] = 20 * weight * (t[rise] - (ti - 2e-3)) / 2e-3
+        fall = (t > ti) & (t < ti + 1e-3)
+        p[fall] = 20 * weight * (1 - (t[fall] - ti) / 1e-3)
+        p += 6 * weight * np.exp(-(((t - ti - 0.01) / 3e-4) ** 2))
+        u += np.where(t >= ti + 3e-3, np.exp(-(t - ti - 3e-3) / 0.01), 0) * (t < ti + 0.08)
+    p += 2.5 * weight * np.exp(-(((t - slots[4]) / 2e-3) ** 2))
+    return t, p, u, weight, gamma, period, np.array(impacts)
+
+
+def test_collisions_from_planted_impacts():
+    t, p, u, weight, gamma, period, impacts = _planted_force()
+    dt = t[1] - t[0]
     found = ev.collisions(t, p, u, weight, gamma, period)
+    # threshold (1 + Γ) M g: the 2.5 M g bump is no collision; minimum separation: the
+    # secondary peaks 0.1 T after each landing are not new ones
     np.testing.assert_allclose(t[[c.peak for c in found]], impacts, atol=dt)
-    assert all(t[c.start] < t[c.peak] for c in found)
-    # the U rise coincides with the force peak
-    np.testing.assert_allclose(ev.rise_times(t, u, found), impacts, atol=2 * dt)
+    # the start is the last flight sample at the foot of the rise (p ≤ 0.05 M g), not the
+    # sample before the peak nor one up the rising edge (p ≤ M g is 2 samples later)
+    np.testing.assert_allclose(t[[c.start for c in found]], impacts - 2e-3, atol=dt / 2)
+    # the steepest rise of U is 3 ms after the force peak, not at it
+    np.testing.assert_allclose(ev.rise_times(t, u, found), impacts + 3e-3, atol=2 * dt)
+
+
+def test_force_peak_without_flight_is_no_landing():
+    t, p, u, weight, gamma, period, impacts = _planted_force()
+    p[t < 0.137 + 0.5 * period] = weight  # resting on the plate until after the first peak
+    p += 6 * weight * np.exp(-(((t - 0.003) / 3e-4) ** 2))  # the plate pushing the pile
+    found = ev.collisions(t, p, u, weight, gamma, period)
+    assert len(found) == len(impacts) - 1
+    assert t[found[0].peak] == pytest.approx(impacts[1], abs=t[1] - t[0])
+
+
+def test_landing_layer_and_its_free_fall():
+    x = np.array([0.1, 0.2, 0.3, 1.1, 1.2])
+    y = np.array([0.5, 0.6, 3.0, 0.2, 0.3])  # bin 0: two low disks and one thrown up
+    vy = np.array([-10.0, -20.0, 300.0, -30.0, -40.0])
+    mass = np.array([1.0, 3.0, 1.0, 1.0, 1.0])
+    v = ev.bottom_layer_vy(x, y, vy, mass, 2.0, 1.0, 0.4)
+    assert v == pytest.approx((-10 - 60 - 30 - 40) / 6)  # mass-weighted, the top one out
+    v_coll = ev.collision_velocity(np.array([0.105]), np.array([0.1]), np.array([v]),
+                                   np.array([5.0]), 981.0)
+    assert v_coll[0] == pytest.approx(5.0 - (v - 981.0 * 0.005))
 
 
 def test_ensemble_over_seeds():

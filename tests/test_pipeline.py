@@ -162,3 +162,14 @@ def test_too_short_run_gives_nan_and_a_reason(planted, tmp_path):
     cut = analyse_run(planted, OPTS, until_periods=3.5, out_dir=tmp_path)
     assert cut["analysed_periods"] == pytest.approx(3.5)
     assert cut["steady_reason"].startswith("too short")
+
+
+def test_autocorrelation_with_and_without_the_bin_means(obs, planted):
+    # bottom disks (mass 2) carry v, top ones (mass 1) v/2 in every bin: the bin's mass-
+    # weighted V_x is 5v/6, so the disks keep v/6 and −v/3; every planted pattern has
+    # mean square 1/2 over the bins
+    assert obs["c0"] == pytest.approx(0.5 * (1 + 0.25) / 2 / V0**2)
+    assert obs["c_fluct0"] == pytest.approx(0.5 * (1 / 36 + 1 / 9) / 2 / V0**2)
+    c = pd.read_csv(planted / "c_t.csv")
+    # origins: every steady snapshot (7 periods × 10) and the strobe ones (one per period)
+    assert c["n_origins"].iloc[0] == 71 and c["n_origins_strobe"].iloc[0] == 8
