@@ -89,11 +89,23 @@ CONTEXT = ("transient_over_T", "steady_periods", "n_collisions", "n_correlation_
            "steady_reason", "wave_state", "tau_censored")
 
 
+#: Observables of each analysed cut, reused while the run's summary is unchanged.
+CACHE = Path(tempfile.gettempdir()) / "granwave_convergence"
+
+
 def analyse_cut(seed: int, gamma: float, periods: int) -> dict:
     """The pipeline's observables of one run cut at ``periods`` (outputs thrown away)."""
     run = OUT / f"seed{seed}" / Point("main", seed, gamma, 10.0).key
-    with tempfile.TemporaryDirectory() as tmp:
-        obs = analyse_run(run, config()["analysis"], until_periods=periods, out_dir=Path(tmp))
+    cached = CACHE / f"seed{seed}_{run.name}_{periods}.json"
+    stamp = (run / "summary.json").stat().st_mtime
+    if cached.exists() and stages.read_json(cached).get("stamp") == stamp:
+        obs = stages.read_json(cached)
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            obs = analyse_run(run, config()["analysis"], until_periods=periods,
+                              out_dir=Path(tmp))
+        CACHE.mkdir(parents=True, exist_ok=True)
+        stages.write_json(cached, {**obs, "stamp": stamp})
     return {"seed": seed, "Gamma": gamma, "periods": periods,
             **{k: obs.get(k, np.nan) for k in (*OBSERVABLES, *CONTEXT)}}
 
