@@ -162,9 +162,8 @@ def analyse() -> None:
 
     RESULTS.mkdir(parents=True, exist_ok=True)
     figure(table, RESULTS / "convergence.png")
-    runs = table[table["periods"] == PERIODS][["Gamma", "seed", "transient_over_T",
-                                                "steady_periods", "n_collisions",
-                                                "steady_reason"]]
+    runs = table[["Gamma", "seed", "periods", "transient_over_T", "steady_periods",
+                  "n_collisions", "n_correlation_collisions", "steady_reason"]]
     overall = verdict.groupby("observable", sort=False)["converged"].all()
     lines = [
         "# Convergence of the steady observables", "",
@@ -172,7 +171,7 @@ def analyse() -> None:
         f"analysed over its first {', '.join(map(str, CUTS))} periods by analyse_run "
         "(transient auto, measured per cut). Converged: |mean(120) − mean(60)| ≤ the "
         "seed-to-seed std at 120 periods.", "",
-        "## Transient and steady landings per run (120 periods)", "",
+        "## Transient and steady landings per run and cut", "",
         runs.to_markdown(index=False, floatfmt=".3g"), "",
         "## Verdict per observable and Γ", "",
         verdict.to_markdown(index=False, floatfmt=".3g"), "",
