@@ -23,6 +23,7 @@ vibrate:
 analysis:  # too short to measure a transient: skip two periods, keep at least five
   transient: 2
   min_steady_periods: 5
+  n_collisions: 5
 
 figures:
   system: main
