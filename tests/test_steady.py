@@ -71,3 +71,20 @@ def test_per_period_mean_drops_the_incomplete_period():
     ind = per_period_mean("u", t, np.floor(t / PERIOD + 1e-9), PERIOD)
     np.testing.assert_allclose(ind.values, [0, 1, 2])
     np.testing.assert_allclose(ind.t, [0, 0.1, 0.2])
+
+
+def test_config_rejects_runs_too_short_for_a_steady_part():
+    from granwave.config import ConfigError, load_config
+    from tests.conftest import tiny_config
+
+    with pytest.raises(ConfigError, match=r"'vibrate.periods' = 15 .* at least 20"):
+        load_config(tiny_config(vibrate={"periods": 15}, analysis={}))
+    with pytest.raises(ConfigError, match=r"'vibrate.periods' = 12 leaves 4 .* at least 13"):
+        load_config(tiny_config(vibrate={"periods": 12},
+                                analysis={"transient": 8, "min_steady_periods": 5}))
+    assert load_config(tiny_config(vibrate={"periods": 20}, analysis={}))["analysis"][
+        "transient"] == "auto"
+    load_config(tiny_config(vibrate={"periods": 13},
+                            analysis={"transient": 8, "min_steady_periods": 5}))
+    with pytest.raises(ConfigError):
+        load_config(tiny_config(analysis={"transient": "later"}))
