@@ -8,13 +8,14 @@ import numpy as np
 from scipy.signal import find_peaks
 
 #: The plate force below which the pile counts as in flight, as a fraction of its weight
-#: M g. Measured on the 800-disk run at Γ = 2 (bench/out/convergence/seed1, 62 periods):
-#: between the last contact of one landing and the first of the next, 96.7 % of the series
-#: samples have p = 0 exactly and 98.9 % p ≤ 0.05 M g (the rest: single disks bouncing on
-#: the plate, up to 1 M g for a sample). Any ε from 0.01 to 0.1 puts the start on the
-#: same sample as the last p = 0 (median; at most 11 samples, 0.0055 T, later); ε = 1
-#: (the old M g) lands 15 samples up the rising edge. 0.05 M g, the weight of 40 of the
-#: 800 disks, tolerates a few disks left resting on the plate at low Γ.
+#: M g. Measured on the 800-disk runs of bench/convergence.py (Γ = 2, seed 2, 120 periods;
+#: Γ = 3, seed 1, first 46): between the last contact of one landing and the first of the
+#: next, p = 0 exactly in 97.2 % (Γ = 2) and 93.2 % (Γ = 3) of the series samples and
+#: p ≤ 0.05 M g in 99.3 % and 97.3 % (the rest: single disks bouncing on the plate, up to
+#: 2–4 M g for a sample). Any ε from 0.01 to 0.1 puts the start on the same sample as the
+#: last p = 0 (median over 119 and 45 landings); ε = 1 (the old p ≤ M g) lands a median
+#: 14 (Γ = 2) and 33 (Γ = 3) samples, up to 0.11 T, up the rising edge. 0.05 M g, the
+#: weight of 40 of the 800 disks, tolerates a few disks left on the plate.
 FLIGHT_FRACTION = 0.05
 
 
