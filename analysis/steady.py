@@ -136,6 +136,9 @@ def detect(indicators: list[Indicator], end: float, period: float, transient: st
     unsettled = []
     for ind in indicators:
         good = np.isfinite(ind.values)
+        if not good.any():  # e.g. no landings below Γ = 1: nothing to judge by
+            each[ind.name] = float("nan")
+            continue
         cut = mser(ind.values[good])
         if cut.d is None:
             unsettled.append(ind.name)
@@ -146,7 +149,8 @@ def detect(indicators: list[Indicator], end: float, period: float, transient: st
         return Steady(float("nan"), end, period, "auto",
                       f"never settles: {', '.join(unsettled)} (MSER statistic still falling "
                       "at half the run)", each)
-    start = max(each.values(), default=0.0)
+    judged = [v for v in each.values() if np.isfinite(v)]
+    start = max(judged, default=0.0)
     left = (end - start) / period
     if left < min_steady_periods:
         return Steady(float("nan"), end, period, "auto",

@@ -88,3 +88,11 @@ def test_config_rejects_runs_too_short_for_a_steady_part():
                             analysis={"transient": 8, "min_steady_periods": 5}))
     with pytest.raises(ConfigError):
         load_config(tiny_config(analysis={"transient": "later"}))
+
+
+def test_an_empty_indicator_is_not_judged():
+    x = _ramp_into_noise(120, 30, 0)
+    s = detect([_indicator(x, "u"), _indicator(np.array([]), "landings")], 12.0, PERIOD,
+               "auto", 10)
+    assert s.ok and np.isnan(s.per_indicator["landings"])
+    assert s.transient == s.per_indicator["u"]
