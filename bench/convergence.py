@@ -83,7 +83,10 @@ def simulate(workers: int = 2) -> None:
 
 #: The observables whose convergence is judged.
 OBSERVABLES = (*(f"r_{n}" for n in FIELD_NAMES), "tau_over_T", "tau_floor_over_T", "peak_U",
-               "collision_velocity", "wave_order_half", "wave_order_quarter")
+               "collision_velocity", "wave_order_half", "wave_order_quarter",
+               # the order parameters grow with the strobe samples (power over noise per
+               # bin); the f/2 share and the amplitude do not
+               "wave_share_half", "wave_amplitude")
 #: What is recorded beside them: which part of the run they average.
 CONTEXT = ("transient_over_T", "steady_periods", "n_collisions", "n_correlation_collisions",
            "steady_reason", "wave_state", "tau_censored")
@@ -141,6 +144,7 @@ def figure(table: pd.DataFrame, path: Path) -> None:
                     label=f"Γ = {gamma:g}" if seed == SEEDS[0] else None)
         ax.set_title(name, fontsize=9)
         ax.set_xscale("log")
+        ax.minorticks_off()
         ax.set_xticks(CUTS, [str(c) for c in CUTS])
     axes.flat[0].legend(frameon=False, fontsize=8)
     for ax in axes.flat[len(OBSERVABLES):]:
