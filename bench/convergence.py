@@ -16,6 +16,7 @@ bench/results/convergence.{csv,json,md,png}.
 
 from __future__ import annotations
 
+import hashlib
 import sys
 import tempfile
 import time
@@ -92,7 +93,8 @@ CONTEXT = ("transient_over_T", "steady_periods", "n_collisions", "n_correlation_
            "steady_reason", "wave_state", "tau_censored")
 
 
-#: Observables of each analysed cut, reused while the run's summary is unchanged.
+#: Observables of each analysed cut, reused while the run and the analysis code are
+#: unchanged.
 CACHE = Path(tempfile.gettempdir()) / "granwave_convergence"
 
 
@@ -100,7 +102,9 @@ def analyse_cut(seed: int, gamma: float, periods: int) -> dict:
     """The pipeline's observables of one run cut at ``periods`` (outputs thrown away)."""
     run = OUT / f"seed{seed}" / Point("main", seed, gamma, 10.0).key
     cached = CACHE / f"seed{seed}_{run.name}_{periods}.json"
-    stamp = (run / "summary.json").stat().st_mtime
+    code = sorted((Path(__file__).resolve().parent.parent / "analysis").glob("*.py"))
+    stamp = f"{(run / 'summary.json').stat().st_mtime}:" + hashlib.sha1(
+        b"".join(p.read_bytes() for p in [Path(__file__).resolve(), *code])).hexdigest()
     if cached.exists() and stages.read_json(cached).get("stamp") == stamp:
         obs = stages.read_json(cached)
     else:
