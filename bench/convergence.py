@@ -119,14 +119,16 @@ def analyse_cut(seed: int, gamma: float, periods: int) -> dict:
 
 def verdicts(table: pd.DataFrame) -> pd.DataFrame:
     """Per Γ and observable: seed means at 60 and 120 periods, the seed-to-seed std at 120
-    and whether |mean(120) − mean(60)| ≤ std(120) (converged)."""
+    and whether |mean(120) − mean(60)| ≤ std(120): "yes", "no", or "n/a" with fewer than
+    two seeds analysed at both lengths."""
     rows = []
     for gamma, g in table.groupby("Gamma"):
         for name in OBSERVABLES:
             at = {n: g.loc[g["periods"] == n, name].astype(float) for n in CUTS}
             m60, m120, sd = at[60].mean(), at[120].mean(), at[120].std(ddof=1)
-            ok = bool(np.isfinite(m60) and np.isfinite(m120) and np.isfinite(sd)
-                      and abs(m120 - m60) <= sd)
+            seeds = int(min(at[60].notna().sum(), at[120].notna().sum()))
+            ok = ("n/a" if seeds < 2 or not np.isfinite(sd)
+                  else "yes" if abs(m120 - m60) <= sd else "no")
             rows.append({"Gamma": gamma, "observable": name, "mean_30": at[30].mean(),
                          "mean_60": m60, "mean_120": m120, "std_120": sd,
                          "seeds_120": int(at[120].notna().sum()),
@@ -172,7 +174,10 @@ def analyse() -> None:
     figure(table, RESULTS / "convergence.png")
     runs = table[["Gamma", "seed", "periods", "transient_over_T", "steady_periods",
                   "n_collisions", "n_correlation_collisions", "steady_reason"]]
-    overall = verdict.groupby("observable", sort=False)["converged"].all()
+    judged = verdict[verdict["converged"] != "n/a"]
+    overall = judged.groupby("observable", sort=False)["converged"].agg(
+        lambda v: "yes" if (v == "yes").all() else "no")
+    gammas = ", ".join(f"{g:g}" for g in sorted(judged["Gamma"].unique()))
     lines = [
         "# Convergence of the steady observables", "",
         f"Main system (W = 16, N = 800, f = 10 Hz), dt = 1e-6 s, seeds {list(SEEDS)}; each run "
@@ -183,8 +188,8 @@ def analyse() -> None:
         runs.to_markdown(index=False, floatfmt=".3g"), "",
         "## Verdict per observable and Γ", "",
         verdict.to_markdown(index=False, floatfmt=".3g"), "",
-        "## Converged at every Γ", "",
-        *(f"- {name}: {'yes' if ok else 'no'}" for name, ok in overall.items()),
+        f"## Converged at every Γ with at least two seeds (Γ = {gammas})", "",
+        *(f"- {name}: {ok}" for name, ok in overall.items()),
     ]
     table.to_csv(RESULTS / "convergence_runs.csv", index=False)
     write_results("convergence", verdict, "\n".join(lines),
