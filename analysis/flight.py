@@ -1,4 +1,4 @@
-"""The pile's flights read from its centre of mass and the plate force (SPEC.md: "the pile's
+"""The pile's flights read from its centre of mass and the plate force (docs/model.md: "the pile's
 flight read from its centre of mass relative to the plate").
 
 The pile is in flight while the plate force p(t) is below a small fraction of its weight

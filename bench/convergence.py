@@ -16,13 +16,21 @@ bench/results/convergence.{csv,json,md,png}.
 
 from __future__ import annotations
 
+import hashlib
 import sys
+import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+import numpy as np
+import pandas as pd
+
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from analysis.fields import FIELD_NAMES  # noqa: E402
+from analysis.pipeline import analyse_run  # noqa: E402
+from bench.common import write_results  # noqa: E402
 from decks import stages  # noqa: E402
 from granwave.config import Point, load_config, relax_params, vibrate_params  # noqa: E402
 
@@ -74,8 +82,124 @@ def simulate(workers: int = 2) -> None:
         list(pool.map(vibrated, *zip(*jobs, strict=True)))
 
 
+#: The observables whose convergence is judged.
+OBSERVABLES = (*(f"r_{n}" for n in FIELD_NAMES), "tau_over_T", "tau_floor_over_T", "peak_U",
+               "collision_velocity", "wave_order_half", "wave_order_quarter",
+               # the order parameters grow with the strobe samples (power over noise per
+               # bin); the f/2 share and the amplitude do not
+               "wave_share_half", "wave_amplitude")
+#: What is recorded beside them: which part of the run they average.
+CONTEXT = ("transient_over_T", "steady_periods", "n_collisions", "n_correlation_collisions",
+           "steady_reason", "wave_state", "tau_censored")
+
+
+#: Observables of each analysed cut, reused while the run and the analysis code are
+#: unchanged.
+CACHE = Path(tempfile.gettempdir()) / "granwave_convergence"
+
+
+def analyse_cut(seed: int, gamma: float, periods: int) -> dict:
+    """The pipeline's observables of one run cut at ``periods`` (outputs thrown away)."""
+    run = OUT / f"seed{seed}" / Point("main", seed, gamma, 10.0).key
+    cached = CACHE / f"seed{seed}_{run.name}_{periods}.json"
+    code = sorted((Path(__file__).resolve().parent.parent / "analysis").glob("*.py"))
+    stamp = f"{(run / 'summary.json').stat().st_mtime}:" + hashlib.sha1(
+        b"".join(p.read_bytes() for p in [Path(__file__).resolve(), *code])).hexdigest()
+    if cached.exists() and stages.read_json(cached).get("stamp") == stamp:
+        obs = stages.read_json(cached)
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            obs = analyse_run(run, config()["analysis"], until_periods=periods,
+                              out_dir=Path(tmp))
+        CACHE.mkdir(parents=True, exist_ok=True)
+        stages.write_json(cached, {**obs, "stamp": stamp})
+    return {"seed": seed, "Gamma": gamma, "periods": periods,
+            **{k: obs.get(k, np.nan) for k in (*OBSERVABLES, *CONTEXT)}}
+
+
+def verdicts(table: pd.DataFrame) -> pd.DataFrame:
+    """Per Γ and observable: seed means at 60 and 120 periods, the seed-to-seed std at 120
+    and whether |mean(120) − mean(60)| ≤ std(120): "yes", "no", or "n/a" with fewer than
+    two seeds analysed at both lengths."""
+    rows = []
+    for gamma, g in table.groupby("Gamma"):
+        for name in OBSERVABLES:
+            at = {n: g.loc[g["periods"] == n, name].astype(float) for n in CUTS}
+            m60, m120, sd = at[60].mean(), at[120].mean(), at[120].std(ddof=1)
+            seeds = int(min(at[60].notna().sum(), at[120].notna().sum()))
+            ok = ("n/a" if seeds < 2 or not np.isfinite(sd)
+                  else "yes" if abs(m120 - m60) <= sd else "no")
+            rows.append({"Gamma": gamma, "observable": name, "mean_30": at[30].mean(),
+                         "mean_60": m60, "mean_120": m120, "std_120": sd,
+                         "seeds_120": int(at[120].notna().sum()),
+                         "change_60_120": m120 - m60, "converged": ok})
+    return pd.DataFrame(rows)
+
+
+def figure(table: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(4, 4, figsize=(14, 11), sharex=True)
+    for ax, name in zip(axes.flat, OBSERVABLES, strict=False):
+        for (gamma, seed), g in table.groupby(["Gamma", "seed"]):
+            colour = {2.0: "tab:blue", 3.0: "tab:orange", 4.0: "tab:green"}.get(gamma, "k")
+            ax.plot(g["periods"], g[name], "o-", color=colour, alpha=0.7, lw=0.8,
+                    label=f"Γ = {gamma:g}" if seed == SEEDS[0] else None)
+        ax.set_title(name, fontsize=9)
+        ax.set_xscale("log")
+        ax.minorticks_off()
+        ax.set_xticks(CUTS, [str(c) for c in CUTS])
+    axes.flat[0].legend(frameon=False, fontsize=8)
+    for ax in axes.flat[len(OBSERVABLES):]:
+        ax.axis("off")
+    for ax in axes[-1]:
+        ax.set_xlabel("periods analysed")
+    fig.suptitle("Steady observables against run length, 3 seeds (lines) per Γ")
+    fig.savefig(path, dpi=120, bbox_inches="tight")
+    plt.close(fig)
+
+
+def analyse() -> None:
+    """Analyse every finished run at each cut; write bench/results/convergence.*."""
+    jobs = [(s, g, n) for g in GAMMAS for s in SEEDS for n in CUTS
+            if (OUT / f"seed{s}" / Point("main", s, g, 10.0).key / "summary.json").exists()]
+    table = pd.DataFrame([analyse_cut(*job) for job in jobs])
+    verdict = verdicts(table)
+    from bench.common import RESULTS
+
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    figure(table, RESULTS / "convergence.png")
+    runs = table[["Gamma", "seed", "periods", "transient_over_T", "steady_periods",
+                  "n_collisions", "n_correlation_collisions", "steady_reason"]]
+    judged = verdict[verdict["converged"] != "n/a"]
+    overall = judged.groupby("observable", sort=False)["converged"].agg(
+        lambda v: "yes" if (v == "yes").all() else "no")
+    gammas = ", ".join(f"{g:g}" for g in sorted(judged["Gamma"].unique()))
+    lines = [
+        "# Convergence of the steady observables", "",
+        f"Main system (W = 16, N = 800, f = 10 Hz), dt = 1e-6 s, seeds {list(SEEDS)}; each run "
+        f"analysed over its first {', '.join(map(str, CUTS))} periods by analyse_run "
+        "(transient auto, measured per cut). Converged: |mean(120) − mean(60)| ≤ the "
+        "seed-to-seed std at 120 periods.", "",
+        "## Transient and steady landings per run and cut", "",
+        runs.to_markdown(index=False, floatfmt=".3g"), "",
+        "## Verdict per observable and Γ", "",
+        verdict.to_markdown(index=False, floatfmt=".3g"), "",
+        f"## Converged at every Γ with at least two seeds (Γ = {gammas})", "",
+        *(f"- {name}: {ok}" for name, ok in overall.items()),
+    ]
+    table.to_csv(RESULTS / "convergence_runs.csv", index=False)
+    write_results("convergence", verdict, "\n".join(lines),
+                  {"runs": table.to_dict("records"), "cuts": list(CUTS)})
+
+
 if __name__ == "__main__":
     if sys.argv[1:] == ["simulate"]:
         simulate()
+    elif sys.argv[1:] == ["analyse"]:
+        analyse()
     else:
         raise SystemExit("usage: convergence.py simulate | analyse")

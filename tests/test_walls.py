@@ -1,5 +1,5 @@
 """Frictional side walls: the plate's contact law on vertical planes at x = 0 and x = W,
-moving with the plate (SPEC.md, "the narrow tube with frictional side walls")."""
+moving with the plate (docs/model.md, "the narrow tube with frictional side walls")."""
 
 from __future__ import annotations
 
