@@ -15,9 +15,20 @@ whole-series minimum is not used: the real indicators wander slowly (the wave am
 on a ~10-period scale) and a quiet last stretch then wins — measured on the 800-disk
 Γ = 2 run (78 periods), the global minimum of U per period and of the wave rms lay at
 52 periods, the first-half minima at 15 and 19, where the picture shows them settle.
-The run's transient is
-the latest of its indicators' truncation points; with a number given in the config the
-detector is skipped.
+
+MSER also falls where only the *noise* shrinks: a collision phase whose jitter narrows from
+0.02 T to 0.01 T half-way through a run, about a mean that does not move (measured: the
+800-disk Γ = 3 seed-2 run, block means within ±0.01 T after its 10th landing), gives a
+statistic still falling at half the run. A minimum at the edge is therefore checked for
+what a transient is, a drifting mean: the earliest d of the first half whose tail passes
+Geweke's (1992) test — the mean of the tail's first tenth against that of its last half,
+|z| < :data:`GEWEKE_Z` with batch-means variances — is taken; a series with no such d
+(a mean still drifting at half the run) never settles. MSER's minimum can also land just
+inside the edge on such series (9 of 200 planted ones whose noise narrows fourfold at half
+the run): the transient is then overestimated, never refused.
+
+The run's transient is the latest of its indicators' truncation points; with a number
+given in the config the detector is skipped.
 """
 
 from __future__ import annotations
@@ -33,6 +44,31 @@ MIN_TAIL = 5
 EDGE = 0.05
 
 
+#: Geweke's z above which a tail's mean still drifts (two standard errors).
+GEWEKE_Z = 2.0
+#: Batches of the batch-means variance of a mean (serial correlation inflates it).
+BATCHES = 5
+
+
+def _var_of_mean(x: np.ndarray) -> float:
+    """Variance of the mean of ``x`` from :data:`BATCHES` non-overlapping batch means
+    (the plain var/n where there are too few samples for batches)."""
+    if x.size < 2 * BATCHES:
+        return float(x.var(ddof=1) / x.size) if x.size > 1 else float("inf")
+    b = x.size // BATCHES
+    means = x[: b * BATCHES].reshape(BATCHES, b).mean(axis=1)
+    return float(means.var(ddof=1) / BATCHES)
+
+
+def geweke_z(x: np.ndarray, first: float = 0.1, last: float = 0.5) -> float:
+    """Geweke's z: (mean of the first ``first`` of ``x`` − mean of its last ``last``) over
+    their combined standard error."""
+    n = x.size
+    a, b = x[: max(2, int(first * n))], x[n - max(2, int(last * n)):]
+    se = np.sqrt(_var_of_mean(a) + _var_of_mean(b))
+    return float((a.mean() - b.mean()) / se) if se > 0 else 0.0
+
+
 @dataclass(frozen=True)
 class Truncation:
     """MSER's answer for one series: samples to drop, or None where it never settles."""
@@ -42,8 +78,9 @@ class Truncation:
 
 
 def mser(x: np.ndarray) -> Truncation:
-    """MSER truncation point of ``x`` (White 1997) searched over its first half; ``d`` None
-    if the minimum lies at the half-way edge (never settles) or the series is too short."""
+    """MSER truncation point of ``x`` (White 1997) searched over its first half; at the
+    half-way edge, the earliest d whose tail passes Geweke's test; ``d`` None if there is
+    none (never settles) or the series is too short."""
     x = np.asarray(x, float)
     x = x[np.isfinite(x)]
     n = x.size
@@ -56,7 +93,11 @@ def mser(x: np.ndarray) -> Truncation:
     m = (n - np.arange(n))[: half + 1]  # samples left after dropping d
     stat = (s2[: half + 1] - s1[: half + 1] ** 2 / m) / m**2
     d = int(np.argmin(stat))
-    return Truncation(d if d < half - max(1, int(EDGE * half)) + 1 else None, n)
+    if d < half - max(1, int(EDGE * half)) + 1:
+        return Truncation(d, n)
+    # at the edge: a drifting mean, or only a narrowing noise? (module docstring)
+    drifting = (abs(geweke_z(x[k:])) >= GEWEKE_Z for k in range(half + 1))
+    return Truncation(next((k for k, bad in enumerate(drifting) if not bad), None), n)
 
 
 @dataclass(frozen=True)

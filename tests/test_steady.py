@@ -43,6 +43,17 @@ def test_signal_that_never_settles_is_refused():
     assert np.isnan(s.transient) and s.steady_periods == 0
 
 
+@pytest.mark.parametrize("seed", range(5))
+def test_narrowing_noise_about_a_fixed_mean_settles(seed):
+    """A jitter that halves half-way through the run (the Γ = 3 seed-2 collision phase)
+    drives MSER to its edge although the mean never moves: not a transient."""
+    rng = np.random.default_rng(seed)
+    x = np.concatenate([rng.normal(0.0, 0.09, 10), rng.normal(0.0, 0.025, 50),
+                        rng.normal(0.0, 0.006, 60)])
+    cut = mser(x)
+    assert cut.d is not None and cut.d <= 15
+
+
 def test_transient_is_the_latest_indicator():
     early = _ramp_into_noise(120, 10, 1)
     late = _ramp_into_noise(120, 40, 2)
