@@ -28,7 +28,15 @@ Choices (documented once, here):
   (the source's particle average) and ``c_fluct`` (single-particle memory: each disk's v_x
   less the mean V_x of its bin). Origins: every steady snapshot (``autocorrelation_origins:
   all``) or the strobe snapshots only (``strobe``); c_t.csv holds both.
-- The strobe samples the steady snapshot nearest each whole period (plate lowest).
+- Waves (:func:`analysis.waves.classify`): the spectra of the surface s (``analysis.
+  surface_quantile``), V_x, m and h over every steady snapshot, folded onto one cycle per
+  period; the state, the field that decided it, the surface pattern's amplitude (cm) with
+  its spread over 4-period blocks, and n, λ = W/n with the box's range. Fewer than
+  :data:`analysis.waves.MIN_PERIODS` steady periods or :data:`analysis.waves.MIN_BINS` bins:
+  "undetermined" with ``wave_reason``. ``layer_depth`` H is the mean surface of the first
+  snapshot (the relaxed pile, t = 0).
+- The strobe samples the steady snapshot nearest each whole period (plate lowest); its h
+  profiles are kept in fields.npz.
 """
 
 from __future__ import annotations
@@ -43,12 +51,11 @@ import pandas as pd
 
 from analysis import events as ev
 from analysis import steady as st
+from analysis import waves
 from analysis.fields import FIELD_NAMES, bin_edges, binned_fields
 from analysis.frames import frame_to_lab, series_to_lab
 from analysis.readers import iter_frames, read_series
 from analysis.stats import VelocityAutocorrelation, above_floor, aligned_decay, half_life, pearson
-from analysis.waves import MIN_BINS as MIN_WAVE_BINS
-from analysis.waves import MIN_SAMPLES, wave_order
 from decks.stages import read_json, write_json
 
 #: Fewer bins than this make the field correlations meaningless (the narrow tube has
@@ -107,7 +114,8 @@ def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any],
     steps, rows, bottom = [], [], []
     frames = (frame_to_lab(fr, params) for fr in iter_frames(run_dir / "dump.lammpstrj.gz"))
     for fr in itertools.takewhile(lambda f: f.step <= last_step, frames):  # one in memory
-        fields = binned_fields(fr.x, fr.y, fr.vx, fr.vy, fr.mass, width, opts["bin_width"])
+        fields = binned_fields(fr.x, fr.y, fr.vx, fr.vy, fr.mass, width, opts["bin_width"],
+                               radius=fr.radius, surface_quantile=opts["surface_quantile"])
         steps.append(fr.step)
         rows.append(fields)
         bottom.append(ev.bottom_layer_vy(fr.x, fr.y, fr.vy, fr.mass, width,
@@ -116,7 +124,7 @@ def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any],
         acf.add(fr.vx / v0)
         acf_fluct.add((fr.vx - fields["Vx"][b]) / v0)
     stacked = {name: np.array([r[name] for r in rows]).reshape(len(rows), n_bins)
-               for name in FIELD_NAMES}
+               for name in (*FIELD_NAMES, "s")}
     return Snapshots(np.array(steps, int), stacked, np.array(bottom), acf, acf_fluct)
 
 
@@ -228,19 +236,28 @@ def _autocorrelation(snaps: Snapshots, steady_from: float, params: dict[str, Any
 
 def _waves(snaps: Snapshots, steady_from: float, params: dict[str, Any],
            opts: dict[str, Any]) -> tuple[np.ndarray, dict[str, Any]]:
-    """Stroboscopic h profiles of the steady part and the wave order parameter."""
+    """The wave state from every steady snapshot of s, V_x, m and h (:func:`waves.classify`),
+    and the stroboscopic h profiles of the steady part (for fields.npz)."""
     spp, every = params["steps_per_period"], params["dump_every"]
-    pick = [k for k, s in enumerate(snaps.steps)
-            if s >= steady_from and is_strobe(int(s), spp, every)]
+    steady = snaps.steps >= steady_from
+    pick = [k for k, s in enumerate(snaps.steps) if steady[k] and is_strobe(int(s), spp, every)]
     strobe = snaps.fields["h"][pick]
-    if strobe.shape[1] >= MIN_WAVE_BINS and len(strobe) >= MIN_SAMPLES:
-        w = wave_order(strobe, opts["wave_min_amplitude"])
-        return strobe, {"wave_state": w.state, "wave_order_half": w.order_half,
-                        "wave_order_quarter": w.order_quarter,
-                        "wave_order_static": w.order_static, "wave_share_half": w.share_half,
-                        "wave_share_quarter": w.share_quarter, "wave_amplitude": w.amplitude,
-                        "wave_samples": w.samples}
-    return strobe, {"wave_state": "undetermined", "wave_samples": len(strobe)}
+    obs: dict[str, Any] = {"layer_depth": float(np.mean(snaps.fields["s"][0]))}
+    n_bins = snaps.fields["s"].shape[1]
+    periods = int(np.sum(steady) * every // spp)
+    why = ""
+    if n_bins < waves.MIN_BINS:
+        why = f"{n_bins} x bins < {waves.MIN_BINS}"
+    elif spp % every:
+        why = f"{every} steps between snapshots do not divide a period of {spp}"
+    elif periods < waves.MIN_PERIODS:
+        why = f"{periods} steady periods < {waves.MIN_PERIODS}"
+    if why:
+        return strobe, {**obs, "wave_state": "undetermined", "wave_reason": why}
+    fields = {n: snaps.fields[n][steady] for n in waves.WAVE_FIELDS}
+    wc = waves.classify(fields, snaps.steps[steady] / spp, params["W"],
+                        opts["wave_min_amplitude"])
+    return strobe, {**obs, **wc.as_dict(), "wave_reason": ""}
 
 
 def _collision_obs(t: np.ndarray, u: np.ndarray, s: dict[str, np.ndarray],
@@ -311,7 +328,8 @@ def analyse_run(run_dir: Path, opts: dict[str, Any], until_periods: float | None
     c_t.to_csv(out_dir / "c_t.csv", index=False)
     np.savez_compressed(out_dir / "fields.npz", t_over_T=snaps.steps / spp,
                         x=(np.arange(strobe.shape[1]) + 0.5) * params["W"] / strobe.shape[1],
-                        Vx=snaps.fields["Vx"] / params["peak_plate_speed"], strobe_h=strobe)
+                        Vx=snaps.fields["Vx"] / params["peak_plate_speed"], s=snaps.fields["s"],
+                        strobe_h=strobe, steady_start_over_T=steady_step / spp)
     pd.DataFrame({"t": t, "t_over_T": t / period, "U": u, "p_per_width": s["p"] / params["W"],
                   "y_plate": s["y_plate"], "com_y": s["com_y"]}
                  ).to_csv(out_dir / "U_p.csv", index=False)
@@ -334,8 +352,8 @@ def _pile_weight(run_dir: Path, params: dict[str, Any]) -> float:
 
 #: Per-run scalars whose mean and spread over seeds the ensemble table reports.
 ENSEMBLE_COLUMNS = ("tau_over_T", "tau_floor_over_T", "peak_U", "collision_velocity",
-                    "wave_order_half", "wave_order_quarter", "transient_over_T",
-                    *(f"r_{n}" for n in FIELD_NAMES))
+                    "wave_amplitude", "wave_amplitude_half", "wave_amplitude_quarter",
+                    "wave_wavelength", "transient_over_T", *(f"r_{n}" for n in FIELD_NAMES))
 
 
 def ensemble(table: pd.DataFrame) -> pd.DataFrame:

@@ -348,10 +348,21 @@ properties:
         default: all
       wave_min_amplitude:
         description: >
-          Smallest rms stroboscopic height pattern (cm) called a wave: half a mean radius.
+          Smallest crest amplitude (cm) of the surface pattern in the decided band
+          (analysis.waves.classify) called a wave: half a mean radius.
         type: number
         minimum: 0
         default: 0.05
+      surface_quantile:
+        description: >
+          The surface s(x) of a bin is the height below which this fraction of the bin's
+          disk area lies, each disk counted at its top (y + a): with about 20 disks per
+          bin, 0.9 is about one layer below the highest top and ignores up to two disks
+          thrown up (analysis.fields.surface_profile).
+        type: number
+        exclusiveMinimum: 0
+        maximum: 1
+        default: 0.9
   figures:
     type: object
     additionalProperties: false

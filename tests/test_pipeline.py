@@ -97,7 +97,8 @@ def planted(tmp_path_factory) -> Path:
 
 OPTS = {"bin_width": WIDTH / BINS, "transient": 1, "min_steady_periods": 3, "n_collisions": 3,
         "correlation_max_gamma": 4.0, "autocorrelation_periods": 1,
-        "autocorrelation_origins": "all", "wave_min_amplitude": 0.05}
+        "autocorrelation_origins": "all", "wave_min_amplitude": 0.05,
+        "surface_quantile": 0.9}
 
 
 @pytest.fixture(scope="module")
