@@ -124,6 +124,9 @@ def config(scene: Scene, gammas: tuple[float, ...]) -> dict[str, Any]:
         soft = math.sqrt(scene.k_n / 1.0e7)
         top["timestep"] = dt
         top["contact"] = {"k_n": scene.k_n, "k_s": scene.k_n, "gamma_n": 1.0e4 * soft}
+        # a √10 softer contact sinks √10 deeper: at Γ = 6 the impact estimate is 0.76 radii,
+        # past the default guard of 0.75 (granwave.config.max_gamma_for_overlap)
+        top["guards"] = {"max_overlap_fraction": 1.0}
     system = {"W": 1.0, "N": scene.n, "Gamma": list(gammas), "f": [F], "walls": scene.walls}
     return scene_config(system, **top)
 

@@ -52,6 +52,9 @@ class ConfigError(ValueError):
         self.problems = problems
         super().__init__("invalid granwave config:\n  - " + "\n  - ".join(problems))
 
+    def __reduce__(self):  # raised in a worker process: keep the list of problems
+        return (ConfigError, (self.problems,))
+
 
 @cache
 def schema() -> dict[str, Any]:
