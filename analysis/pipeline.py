@@ -35,6 +35,9 @@ Choices (documented once, here):
   :data:`analysis.waves.MIN_PERIODS` steady periods or :data:`analysis.waves.MIN_BINS` bins:
   "undetermined" with ``wave_reason``. ``layer_depth`` H is the mean surface of the first
   snapshot (the relaxed pile, t = 0).
+- Flights (:mod:`analysis.flight`): airborne while p < 5 % of M g, from the zero crossing
+  of p at take-off to that at landing; the centre of mass relative to the plate gives the
+  apex. Steady flights only (take-off after the transient); ``flights.csv``.
 - The strobe samples the steady snapshot nearest each whole period (plate lowest); its h
   profiles are kept in fields.npz.
 """
@@ -50,6 +53,7 @@ import numpy as np
 import pandas as pd
 
 from analysis import events as ev
+from analysis import flight as fl
 from analysis import steady as st
 from analysis import waves
 from analysis.fields import FIELD_NAMES, bin_edges, binned_fields
@@ -64,7 +68,7 @@ MIN_BINS = 4
 
 #: Files :func:`analyse_run` writes into a run directory.
 RUN_OUTPUTS = ("observables.json", "U_p.csv", "U_a.csv", "c_t.csv", "fields.npz",
-               "r_table.csv")
+               "r_table.csv", "flights.csv")
 
 #: Snapshot shifts of the r sensitivity table: (t_a later by, t_b earlier by).
 R_SHIFTS = ((0, 0), (1, 0), (2, 0), (0, 1), (0, 2))
@@ -260,6 +264,22 @@ def _waves(snaps: Snapshots, steady_from: float, params: dict[str, Any],
     return strobe, {**obs, **wc.as_dict(), "wave_reason": ""}
 
 
+def _flights(s: dict[str, np.ndarray], weight: float, period: float,
+             steady_from: float) -> tuple[pd.DataFrame, dict[str, Any]]:
+    """The pile's steady flights from the plate force and its centre of mass relative to
+    the plate (:mod:`analysis.flight`), and their summary."""
+    found = fl.steady(fl.flights(s["t"], s["p"], s["com_y"] - s["y_plate"], weight, period),
+                      steady_from)
+    tau = found.duration / period
+    table = pd.DataFrame({"takeoff_over_T": found.takeoff / period,
+                          "landing_over_T": found.landing / period, "flight_over_T": tau,
+                          "apex": found.apex, "rise": found.rise})
+    return table, {"n_flights": len(found),
+                   "flight_median_over_T": float(np.median(tau)) if tau.size else np.nan,
+                   "flight_alternation_over_T": fl.alternation(tau),
+                   "flight_stagger_over_T": fl.stagger(tau)}
+
+
 def _collision_obs(t: np.ndarray, u: np.ndarray, s: dict[str, np.ndarray],
                    steady: list[ev.Collision], snaps: Snapshots, idx_b: np.ndarray,
                    params: dict[str, Any]) -> dict[str, Any]:
@@ -304,7 +324,8 @@ def analyse_run(run_dir: Path, opts: dict[str, Any], until_periods: float | None
         s = {k: v[s["step"] <= until_periods * spp] for k, v in s.items()}
     t, u = s["t"], s["U"] / params["peak_plate_speed"]
     snaps = _stream(run_dir, params, opts, s["step"][-1])
-    found = ev.collisions(t, s["p"], u, _pile_weight(run_dir, params), gamma, period)
+    weight = _pile_weight(run_dir, params)
+    found = ev.collisions(t, s["p"], u, weight, gamma, period)
 
     steady = st.detect(_indicators(t, u, found, snaps, params), float(t[-1]), period,
                        opts["transient"], opts["min_steady_periods"])
@@ -322,22 +343,26 @@ def analyse_run(run_dir: Path, opts: dict[str, Any], until_periods: float | None
     steady_step = start_t * spp / period
     c_t, c_obs = _autocorrelation(snaps, steady_step, params, opts["autocorrelation_origins"])
     strobe, wave = _waves(snaps, steady_step, params, opts)
+    flights, flight_obs = _flights(s, weight, period, start_t)
 
     u_a.to_csv(out_dir / "U_a.csv", index=False)
     r_table.to_csv(out_dir / "r_table.csv", index=False)
+    flights.to_csv(out_dir / "flights.csv", index=False)
     c_t.to_csv(out_dir / "c_t.csv", index=False)
     np.savez_compressed(out_dir / "fields.npz", t_over_T=snaps.steps / spp,
                         x=(np.arange(strobe.shape[1]) + 0.5) * params["W"] / strobe.shape[1],
                         Vx=snaps.fields["Vx"] / params["peak_plate_speed"], s=snaps.fields["s"],
+                        m=snaps.fields["m"], h=snaps.fields["h"], Vx_cm_s=snaps.fields["Vx"],
                         strobe_h=strobe, steady_start_over_T=steady_step / spp)
     pd.DataFrame({"t": t, "t_over_T": t / period, "U": u, "p_per_width": s["p"] / params["W"],
                   "y_plate": s["y_plate"], "com_y": s["com_y"]}
                  ).to_csv(out_dir / "U_p.csv", index=False)
     obs: dict[str, Any] = {
         "system": params["system"], "seed": params["seed"], "Gamma": gamma, "f": params["f"],
+        "branch": params.get("branch", "independent"), "gravity": params["gravity"],
         "analysed_periods": float(t[-1] / period), "n_landings": len(found),
         **steady.summary(), **_collision_obs(t, u, s, chosen, snaps, idx_b, params),
-        **decay, **r_obs, **c_obs, **wave, "n_strobe": len(strobe),
+        **decay, **r_obs, **c_obs, **wave, **flight_obs, "n_strobe": len(strobe),
         "n_steady_snapshots": int(np.sum(snaps.steps >= steady_step)),
     }
     write_json(out_dir / "observables.json", obs)
@@ -359,7 +384,9 @@ ENSEMBLE_COLUMNS = ("tau_over_T", "tau_floor_over_T", "peak_U", "collision_veloc
 def ensemble(table: pd.DataFrame) -> pd.DataFrame:
     """Mean, standard deviation and standard error over seeds of each (system, f, Γ)."""
     cols = [c for c in ENSEMBLE_COLUMNS if c in table]
-    groups = table.groupby(["system", "f", "Gamma"])
+    if "branch" not in table:
+        table = table.assign(branch="independent")
+    groups = table.groupby(["system", "branch", "f", "Gamma"])
     out = groups[cols].agg(["mean", "std", "count"])
     out.columns = [f"{c}_{stat}" for c, stat in out.columns]
     for c in cols:
@@ -375,11 +402,11 @@ def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
     the Γ × field correlation table (``corr_csv``) and the mean and spread over seeds
     (``ensemble_csv``)."""
     table = pd.DataFrame([read_json(p) for p in obs_files])
-    table = table.sort_values(["system", "seed", "f", "Gamma"]).reset_index(drop=True)
+    table = table.sort_values(["system", "branch", "seed", "f", "Gamma"]).reset_index(drop=True)
     table.to_csv(out_csv, index=False)
     cols = [f"r_{n}" for n in FIELD_NAMES] + [f"r_{n}_std" for n in FIELD_NAMES]
     corr = table.loc[table["n_correlation_collisions"] > 0,
-                     ["system", "seed", "f", "Gamma", "transient_over_T",
+                     ["system", "branch", "seed", "f", "Gamma", "transient_over_T",
                       "n_correlation_collisions", *cols]]
     corr.to_csv(corr_csv, index=False)
     ensemble(table).to_csv(ensemble_csv, index=False)

@@ -345,6 +345,9 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
                 "two mean diameters)"
             )
     fig = cfg["figures"]
+    if fig["tube_system"] is not None and fig["tube_system"] not in cfg["systems"]:
+        problems.append(f"config key 'figures.tube_system' = {fig['tube_system']!r} is not one "
+                        f"of the systems ({', '.join(cfg['systems'])})")
     if fig["system"] not in cfg["systems"]:
         problems.append(
             f"config key 'figures.system' = {fig['system']!r} is not one of the systems "
@@ -510,6 +513,9 @@ def _resolve_figures(cfg: dict[str, Any], explicit: set[str]) -> None:
         fig["system"] = next(iter(cfg["systems"]))
     if fig["system"] not in cfg["systems"]:
         return  # reported by _semantic_problems
+    others = [n for n in cfg["systems"] if n != fig["system"]]
+    if fig["tube_system"] is None and others:
+        fig["tube_system"] = min(others, key=lambda n: cfg["systems"][n]["W"])
     swept = cfg["systems"][fig["system"]]["Gamma"]
     for key in FIGURE_GAMMAS:
         if key in explicit:

@@ -376,6 +376,12 @@ properties:
         description: Which system the paper's figures are drawn from (null - the first).
         type: [string, "null"]
         default: null
+      tube_system:
+        description: >
+          The narrow-tube system of the tube flight figure (null - the narrowest system
+          other than `system`; no such system: the figure is skipped).
+        type: [string, "null"]
+        default: null
       U_t_gammas:
         description: Γ values of Fig. 1 (U(t), p(t)); each curve is offset for clarity.
         type: array

@@ -1,0 +1,74 @@
+"""Sweep-level wave measurements: the onset Γ per frequency and branch, and the
+dispersion relation λ / H against f √(H/g).
+
+Onset: :func:`analysis.onset.fit_onset` on the surface pattern's amplitude in a band
+(f/2: ``wave_amplitude_half``, f/4: ``wave_amplitude_quarter``, with their spreads over
+4-period blocks) against Γ, every run (and seed) a point. The supercritical law holds near
+onset only, so the fit takes the Γ up to the one where that band's mean amplitude peaks
+(beyond it the pattern saturates or gives way to the next state).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from analysis.onset import fit_onset
+
+#: Band → (amplitude column, spread column) of the aggregate table.
+BANDS = {"f/2": ("wave_amplitude_half", "wave_amplitude_half_spread"),
+         "f/4": ("wave_amplitude_quarter", "wave_amplitude_quarter_spread")}
+#: Columns of the onset table.
+ONSET_COLUMNS = ("system", "branch", "f", "band", "gamma_c", "gamma_c_err", "bracketed",
+                 "points", "gamma_max", "slope", "background", "reason")
+
+
+def _branch(table: pd.DataFrame) -> pd.DataFrame:
+    return table if "branch" in table else table.assign(branch="independent")
+
+
+def onsets(table: pd.DataFrame) -> pd.DataFrame:
+    """One row per (system, branch, f, band): the fitted Γ_c ± its bootstrap error, or NaN
+    with the reason where the sweep cannot place it."""
+    rows = []
+    for (system, branch, f), g in _branch(table).groupby(["system", "branch", "f"]):
+        for band, (col, err) in BANDS.items():
+            row = {"system": system, "branch": branch, "f": f, "band": band,
+                   "gamma_c": np.nan, "gamma_c_err": np.nan, "bracketed": False,
+                   "points": 0, "gamma_max": np.nan, "slope": np.nan,
+                   "background": np.nan, "reason": ""}
+            if col not in g or not np.isfinite(g[col]).any():
+                rows.append({**row, "reason": "no wave amplitudes (runs undetermined)"})
+                continue
+            peak = g.groupby("Gamma")[col].mean().idxmax()
+            row["gamma_max"] = float(peak)
+            try:
+                fit = fit_onset(g["Gamma"], g[col], g[err], gamma_max=peak)
+            except ValueError as exc:
+                rows.append({**row, "reason": str(exc)})
+                continue
+            rows.append({**row, "gamma_c": fit.gamma_c, "gamma_c_err": fit.gamma_c_err,
+                         "bracketed": fit.bracketed, "points": fit.points,
+                         "slope": fit.slope, "background": fit.background,
+                         "reason": "" if fit.bracketed else "onset at the edge of the "
+                                                            "sampled Γ: a bound"})
+    return pd.DataFrame(rows, columns=list(ONSET_COLUMNS))
+
+
+def dispersion(table: pd.DataFrame, gravity: float) -> pd.DataFrame:
+    """λ / H against the dimensionless frequency f √(H/g) of every run in a wave state
+    (f/2 or f/4), H the layer depth (the relaxed pile's mean surface), with λ's range."""
+    t = _branch(table)
+    if "wave_wavelength" not in t:
+        return pd.DataFrame(columns=["system", "branch", "seed", "f", "Gamma", "wave_state",
+                                     "H", "f_H", "lambda_over_H", "lambda_min_over_H",
+                                     "lambda_max_over_H"])
+    w = t[t["wave_state"].isin(["f/2", "f/4"])].copy()
+    w["H"] = w["layer_depth"]
+    w["f_H"] = w["f"] * np.sqrt(w["H"] / gravity)
+    for out, col in (("lambda_over_H", "wave_wavelength"),
+                     ("lambda_min_over_H", "wave_wavelength_min"),
+                     ("lambda_max_over_H", "wave_wavelength_max")):
+        w[out] = w[col] / w["H"]
+    return w[["system", "branch", "seed", "f", "Gamma", "wave_state", "H", "f_H",
+              "lambda_over_H", "lambda_min_over_H", "lambda_max_over_H"]]

@@ -1,0 +1,197 @@
+"""The sweep-level figures of the wave analysis and the narrow tube: the (Γ, f) phase
+diagram, the pattern amplitude against Γ with its onset (both branches of a continuation
+sweep), the dispersion relation, one space–time picture per wave state, and the tube's
+flight times against the exact inelastic ball."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from analysis import flight as fl  # noqa: E402
+from analysis import waves  # noqa: E402
+from analysis.sweep import BANDS, dispersion, onsets  # noqa: E402
+from analysis.wave_figures import draw_spectrum, spacetime  # noqa: E402
+from granwave import physics  # noqa: E402
+
+STATE_MARKERS = {"none": ("o", "0.6"), "f/2": ("s", "tab:red"), "f/4": ("D", "tab:blue"),
+                 "other": ("^", "tab:green"), "undetermined": ("x", "k")}
+BRANCH_STYLE = {"independent": ("o", "-"), "up": ("^", "--"), "down": ("v", ":")}
+
+
+def _system(table: pd.DataFrame, name: str) -> pd.DataFrame:
+    rows = table[table["system"] == name]
+    return rows if "branch" in rows else rows.assign(branch="independent")
+
+
+def fig_phase(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """The (Γ, f) phase diagram of the independent runs: state by marker, the surface
+    pattern's amplitude (cm) by colour, τ/T (censored: > its bound) beside each point."""
+    rows = _system(table, opts["system"])
+    rows = rows[rows["branch"] == "independent"]
+    fig, ax = plt.subplots(figsize=(8, 0.9 * rows["f"].nunique() + 3.2))
+    amp = rows.get("wave_amplitude", pd.Series(np.nan, index=rows.index))
+    vmax = float(np.nanmax(amp)) if np.isfinite(amp).any() else 1.0
+    sc = None
+    for state, (marker, colour) in STATE_MARKERS.items():
+        sel = rows[rows["wave_state"] == state]
+        if len(sel):
+            ax.scatter(sel["Gamma"], sel["f"], marker=marker, s=90, facecolors="none",
+                       edgecolors=colour, linewidths=1.6, label=state)
+            a = amp.loc[sel.index]
+            ok = np.isfinite(a)
+            if ok.any():
+                sc = ax.scatter(sel["Gamma"][ok], sel["f"][ok], c=a[ok], cmap="viridis",
+                                vmin=0, vmax=vmax, s=28, marker=marker, zorder=3)
+    for _, r in rows.iterrows():
+        text = (f"{r['tau_over_T']:.2f}" if np.isfinite(r["tau_over_T"])
+                else (f">{r['tau_lower_bound_over_T']:.1f}"
+                      if np.isfinite(r["tau_lower_bound_over_T"]) else "–"))
+        ax.annotate(text, (r["Gamma"], r["f"]), fontsize=6.5, xytext=(0, 8),
+                    textcoords="offset points", ha="center")
+    if sc is not None:
+        fig.colorbar(sc, ax=ax, label="surface pattern amplitude (cm)")
+    ax.set_xlabel("Γ")
+    ax.set_ylabel("f (Hz)")
+    ax.set_title(f"Wave state (marker), amplitude (colour) and τ/T (numbers), "
+                 f"system '{opts['system']}'", fontsize=10)
+    ax.legend(frameon=False, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.13))
+    return fig
+
+
+def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """The surface pattern's f/2 and f/4 amplitudes against Γ, one panel per band, a curve
+    per f and branch (up/down: a continuation sweep), with the fitted onsets Γ_c ± error."""
+    rows = _system(table, opts["system"])
+    fits = onsets(rows)
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
+    colours = dict(zip(sorted(rows["f"].unique()), plt.cm.viridis(np.linspace(0, 0.9, 8)),
+                       strict=False))
+    for ax, (band, (col, err)) in zip(axes, BANDS.items(), strict=True):
+        if col not in rows:
+            continue
+        for (f, branch), g in rows.groupby(["f", "branch"]):
+            m = g.groupby("Gamma")[[col, err]].mean().reset_index()
+            marker, ls = BRANCH_STYLE.get(branch, ("o", "-"))
+            fit = fits[(fits["f"] == f) & (fits["branch"] == branch) & (fits["band"] == band)]
+            label = f"f = {f:g} Hz" + ("" if branch == "independent" else f", {branch}")
+            if len(fit) and np.isfinite(fit["gamma_c"].iloc[0]):
+                gc, ge = fit["gamma_c"].iloc[0], fit["gamma_c_err"].iloc[0]
+                label += f": Γ_c = {gc:.2f} ± {ge:.2f}" + ("" if fit["bracketed"].iloc[0]
+                                                            else " (bound)")
+                ax.axvline(gc, color=colours[f], ls=ls, lw=0.7)
+            ax.errorbar(m["Gamma"], m[col], m[err], marker=marker, ls=ls, capsize=2, ms=4,
+                        color=colours[f], label=label)
+        ax.set_xlabel("Γ")
+        ax.set_ylabel(f"{band} surface pattern amplitude (cm)")
+        ax.set_title(f"{band} band (onset: A² = b + a max(Γ − Γ_c, 0))", fontsize=9)
+        ax.legend(frameon=False, fontsize=7)
+    return fig
+
+
+def fig_dispersion(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """λ / H against f √(H/g) for every run in a wave state (bars: the box's λ range
+    W/(n ± ½)); H the relaxed pile's mean surface."""
+    rows = _system(table, opts["system"])
+    g = float(rows["gravity"].iloc[0]) if "gravity" in rows and len(rows) else 981.0
+    d = dispersion(rows, g)
+    fig, ax = plt.subplots(figsize=(6.5, 4.5))
+    for state, (marker, colour) in STATE_MARKERS.items():
+        sel = d[d["wave_state"] == state]
+        if len(sel):
+            ax.errorbar(sel["f_H"], sel["lambda_over_H"],
+                        [sel["lambda_over_H"] - sel["lambda_min_over_H"],
+                         sel["lambda_max_over_H"] - sel["lambda_over_H"]],
+                        fmt=marker, color=colour, capsize=2, ms=5, label=state)
+    if not len(d):
+        ax.text(0.5, 0.5, "no run in a wave state", ha="center", transform=ax.transAxes)
+    ax.set_xlabel("f √(H/g)")
+    ax.set_ylabel("λ / H")
+    ax.set_title("Dispersion of the surface waves", fontsize=10)
+    ax.legend(frameon=False)
+    return fig
+
+
+def _steady_fields(run: Path) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    d = np.load(run / "fields.npz")
+    keep = d["t_over_T"] >= float(d["steady_start_over_T"])
+    fields = {"s": d["s"][keep], "Vx": d["Vx_cm_s"][keep], "m": d["m"][keep],
+              "h": d["h"][keep]}
+    return fields, d["t_over_T"][keep]
+
+
+def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """One row per wave state found in the figure system: the run of that state with the
+    largest surface pattern, its s and V_x space–time images (last 12 steady periods) and
+    the folded spectrum of every field that the classifier decided from."""
+    from analysis.figures import run_dir  # the one place run folders are named
+
+    rows = _system(table, opts["system"])
+    rows = rows[rows["branch"] == "independent"]
+    states = [s for s in ("f/2", "f/4", "other", "none") if (rows["wave_state"] == s).any()]
+    fig, axes = plt.subplots(max(1, len(states)), 3, figsize=(15, 3.6 * max(1, len(states))),
+                             squeeze=False)
+    for ax_row, state in zip(axes, states, strict=False):
+        r = rows[rows["wave_state"] == state].sort_values("wave_amplitude").iloc[-1]
+        run = run_dir(results, opts["system"], r)
+        fields, t = _steady_fields(run)
+        result = waves.classify(fields, t, float(r["W"]) if "W" in r else _width(run),
+                                opts.get("wave_min_amplitude", 0.05))
+        width = _width(run)
+        spacetime(ax_row[0], fields["s"], t, width, "surface s (cm)", 12)
+        spacetime(ax_row[1], fields["Vx"], t, width, "V_x (cm/s)", 12)
+        draw_spectrum(ax_row[2], fields, t, result)
+        ax_row[0].set_title(f"Γ = {r['Gamma']:g}, f = {r['f']:g} Hz: {state} "
+                            f"(decided by {r.get('wave_deciding_field', '') or '—'}); "
+                            "surface s − its x-mean", fontsize=8)
+    if not states:
+        axes[0, 0].text(0.5, 0.5, "no classified run", ha="center")
+    fig.tight_layout()
+    return fig
+
+
+def _width(run: Path) -> float:
+    import json
+
+    return float(json.loads((run / "params.json").read_text())["W"])
+
+
+def fig_tube(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """The narrow tube's steady flight times (from its centre of mass and the plate force,
+    analysis.flight) against Γ, beside the exact inelastic ball for e = e_pw and e = 0."""
+    from analysis.figures import run_dir
+
+    name = opts["tube_system"]
+    rows = _system(table, name)
+    rows = rows[rows["branch"] == "independent"]
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    gammas = np.sort(rows["Gamma"].unique())
+    f0 = float(rows["f"].min()) if len(rows) else 10.0
+    grid = np.round(np.arange(max(1.2, gammas.min() - 0.2 if gammas.size else 1.5),
+                              (gammas.max() if gammas.size else 5.0) + 0.21, 0.02), 3)
+    e_pw = physics.restitution(1.0e7, 1.0e4, float(physics.disk_mass(0.1, 5.0)))
+    for e, colour in ((e_pw, "0.45"), (0.0, "0.75")):
+        pts = [(g, d) for g in grid
+               for d in fl.exact_flights(float(g), e, f0, 981.0, 16).duration * f0]
+        if pts:
+            a = np.array(pts)
+            ax.plot(a[:, 0], a[:, 1], ".", ms=1.5, color=colour,
+                    label=f"exact ball, e = {e:.3f}")
+    for _, r in rows[rows["f"] == f0].iterrows():
+        flights = pd.read_csv(run_dir(results, name, r) / "flights.csv")
+        ax.plot(np.full(len(flights), r["Gamma"]), flights["flight_over_T"], "o", ms=3,
+                color="tab:red", alpha=0.5)
+    ax.plot([], [], "o", color="tab:red", ms=3, label=f"tube '{name}' (MD, steady flights)")
+    ax.set_xlabel("Γ")
+    ax.set_ylabel("flight time / T")
+    ax.set_title("Narrow tube: flights of the pile's centre of mass vs the exact ball",
+                 fontsize=10)
+    ax.legend(frameon=False, fontsize=8)
+    return fig
