@@ -1,131 +1,479 @@
-"""Engine throughput and where the time goes, for the paper's 800-disk pile.
+"""Per-step cost of the project's vibrate decks against the bare engines, on both engines.
 
-Measures, on one relaxed pile vibrated at Γ = 3 for half a period (10⁵ steps):
-- steps per second on 1 core and on 2 MPI ranks, with the production outputs (series every
-  100 steps, dumps 40 per period), without any outputs, and with dense dumps (every 100
-  steps: what per-atom output at the series cadence would cost);
-- the engine's own timing breakdown (Pair, Neigh, Comm, Output, Modify, Other);
-- the pipeline's overhead: a stage's wall time against the engine's, and the whole
-  Snakemake DAG on the quick profile against the sum of its engine runs (1 core).
-Writes results/engine.csv, engine.json and engine.md.
+One relaxed pile per scene (LAMMPS relaxes it; LIGGGHTS reads the same disks, positions and
+velocities from a data file that LAMMPS's ``write_data`` writes from that restart, turned
+into a LIGGGHTS restart by a three-line deck; the shear histories of the contacts are not
+carried over), vibrated at Γ = 3, f = 10 Hz for ``--steps`` steps (default 10⁵, half a
+period at dt = 5e-7) by:
 
-    .venv/bin/python bench/engine.py        # about 3 minutes; uses both cores for MPI
+- **bare**: a minimal hand-written deck per engine, only what the physics needs: the pair
+  style, the plate (LAMMPS: a granular wall wiggling in the lab frame; LIGGGHTS: a
+  primitive wall in the plate frame, gravity g (1 + Γ cos 2πft)), nve/sphere, enforce2d,
+  gravity, and U = <|v_x|> printed every 100 steps;
+- **deck**: the project's rendered vibrate deck (templates/ as they are now), and the same
+  templates at the git revision ``--before`` (the decks before the floor work);
+- each of a deck's extras switched off in turn: the series (and the per-atom computes it
+  reads), the plate-force store (``contacts`` / ``store_force``), the blow-up guard
+  (``fix halt``), the dumps, their compression; and the ``lmp`` wrapper's start-up (the
+  PyPI wheel's Python entry point, against the binary it launches).
+
+All variants of an engine run in one process, alternating within each repetition, so that
+background load affects them alike; each reports the engine's own loop time, the process
+wall time and the process CPU time (user + system, the least load-dependent). The table
+gives the minimum over ``--repeats`` repetitions and the spread (max / min − 1). The three
+scenes (main W 16 N 800, tube W 1 N 50, single disk) then run bare and deck on both engines
+(item 3 of issue 13: which engine is faster where). Optionally ``--callgrind`` counts
+instructions per step (valgrind, two run lengths differenced: start-up cancels), a
+load-independent cross-check. Writes results/engine.csv, engine.json and engine.md.
+
+    .venv/bin/python bench/engine.py              # about 6 minutes on one idle core
+    .venv/bin/python bench/engine.py --steps 20000 --repeats 1   # a quick look
 """
 
 from __future__ import annotations
 
-import json
+import argparse
 import re
+import resource
+import shutil
 import subprocess
 import sys
+import tarfile
 import tempfile
 import time
+from concurrent.futures import ThreadPoolExecutor
+from io import BytesIO
 from pathlib import Path
+from typing import Any
 
+import jinja2
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.common import relaxed_pile, scene_config, vibrate_point, write_results  # noqa: E402
+from bench.common import relaxed_pile, scene_config, write_results  # noqa: E402
+from decks import stages  # noqa: E402
+from decks.engine import engine_command, engine_env, parse_log  # noqa: E402
+from granwave.config import Point, vibrate_params  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-STEPS = 100_000
+#: The commit whose templates are the decks "before" the floor work (issue 13).
+BEFORE = "7b4e827"
+GAMMA, F = 3.0, 10.0
+#: Scenes of item 3: (system, relaxation steps, particle overrides).
+SCENES = {
+    "main": ({"W": 16.0, "N": 800}, 400_000, {}),
+    "tube": ({"W": 1.0, "N": 50}, 200_000, {}),
+    "single": ({"W": 1.0, "N": 1}, 100_000, {"radius_std": 0.0}),
+}
+
+BARE = {
+    "lammps": """\
+read_restart    "{restart}"
+comm_modify     vel yes
+neighbor        {skin} bin
+neigh_modify    delay 0 every 1 check yes
+reset_timestep  0
+fix             gravity all gravity {gravity} vector 0 -1 0
+fix             plate all wall/gran granular hooke {k_n} {gamma_n} &
+                tangential linear_history {k_s} 0.0 {mu} &
+                damping mass_velocity yplane 0.0 NULL wiggle y {amplitude} {period}
+fix             move all nve/sphere disc
+fix             flat all enforce2d
+timestep        {timestep}
+variable        absvx atom abs(vx)
+compute         U all reduce ave v_absvx
+thermo_style    custom step c_U
+thermo          100
+run             {steps}
+""",
+    "liggghts": """\
+newton          off
+read_restart    "{restart}"
+communicate     single vel yes
+fix             kn all property/global kn peratomtypepair 1 {k_n}
+fix             kt all property/global kt peratomtypepair 1 {k_s}
+fix             gn all property/global gamman peratomtypepair 1 {gamma_n}
+fix             gt all property/global gammat peratomtypepair 1 0.0
+fix             mu all property/global coefficientFriction peratomtypepair 1 {mu}
+pair_style      gran model hooke/stiffness tangential history
+pair_coeff      * *
+neighbor        {skin} bin
+neigh_modify    delay 0
+variable        geff equal {gravity}*(1.0+{Gamma}*cos(2.0*PI*{f}*step*{timestep}))
+fix             gravity all gravity v_geff vector 0 -1 0
+fix             plate all wall/gran model hooke/stiffness tangential history &
+                primitive type 1 yplane 0.0
+fix             move all nve/sphere
+fix             flat all enforce2d
+timestep        {timestep}
+variable        absvx atom abs(vx)
+compute         U all reduce ave v_absvx
+thermo_style    custom step c_U
+thermo          100
+run             {steps}
+""",
+}
+
+#: LAMMPS deck writing the relaxed pile as a data file (positions, radii, masses, velocities).
+TO_DATA = 'read_restart "{restart}"\nwrite_data "{data}" nocoeff nofix\n'
+#: LIGGGHTS deck turning that data file into a LIGGGHTS restart (2-D: density per area).
+TO_LIGGGHTS = """\
+units           cgs
+dimension       2
+atom_style      granular
+atom_modify     map array
+boundary        p fm p
+newton          off
+communicate     single vel yes
+read_data       "{data}"
+set             group all density {density}
+write_restart   "{restart}"
+"""
 
 
-def breakdown(log: Path) -> dict[str, float]:
-    """Percentages of the last run's 'MPI task timing breakdown' in a LAMMPS log."""
-    text = log.read_text()
-    block = text[text.rindex("MPI task timing breakdown"):]
-    out = {}
-    for name in ("Pair", "Neigh", "Comm", "Output", "Modify", "Other"):
-        m = re.search(rf"^{name}\s*\|.*\|\s*([\d.]+)\s*$", block, re.M)
-        out[f"pct_{name}"] = float(m.group(1)) if m else float("nan")
+# ---------------------------------------------------------------- decks and their variants
+
+
+def commands(deck: str) -> list[str]:
+    """The deck's commands, each with its ``&`` continuation lines joined back on."""
+    out: list[str] = []
+    pending = ""
+    for line in deck.splitlines(keepends=True):
+        pending += line
+        if not line.rstrip().endswith("&"):
+            out.append(pending)
+            pending = ""
+    return out + ([pending] if pending else [])
+
+
+def _key(command: str) -> str:
+    return " ".join(command.replace("&\n", " ").split()[:2])
+
+
+def without(deck: str, *keys: str) -> str:
+    """``deck`` less the commands whose first two words are one of ``keys`` ("fix series")."""
+    kept = [c for c in commands(deck) if _key(c) not in keys]
+    missing = set(keys) - {_key(c) for c in commands(deck)}
+    if missing:
+        raise ValueError(f"deck has no command {sorted(missing)}")
+    return "".join(kept)
+
+
+def substitute(deck: str, old: str, new: str) -> str:
+    if old not in deck:
+        raise ValueError(f"deck has no {old!r}")
+    return deck.replace(old, new)
+
+
+def _templates_at(rev: str, dest: Path) -> Path:
+    """The ``templates/`` folder at git revision ``rev``, extracted into ``dest``."""
+    tar = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "templates"],
+                         check=True, capture_output=True).stdout
+    with tarfile.open(fileobj=BytesIO(tar)) as t:
+        t.extractall(dest, filter="data")
+    return dest / "templates"
+
+
+def render_vibrate(templates: Path, params: dict[str, Any], restart: Path) -> str:
+    """The vibrate deck of ``params`` as the stage renders it, from ``templates``."""
+    env = jinja2.Environment(loader=jinja2.FileSystemLoader(templates),
+                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
+    engine = params["engine"]["name"]
+    return env.get_template(stages.DECKS[engine]["vibrate"]).render(**{
+        **stages._deck_context(params),
+        "restart_file": str(restart.resolve()),
+        "series_file": "series.txt",
+        "dump_file": "dump.lammpstrj.gz" if engine == "lammps" else "dump.lammpstrj",
+        "thermo_every": params["steps_per_period"],
+        "resume": 0,
+    })
+
+
+def bare_deck(params: dict[str, Any], restart: Path) -> str:
+    ctx = stages._deck_context(params)
+    return BARE[params["engine"]["name"]].format(
+        restart=restart.resolve(), steps=params["steps"], **params["contact"],
+        **{k: ctx[k] for k in ("skin", "gravity", "amplitude", "period", "timestep",
+                               "Gamma", "f")})
+
+
+def variants(engine: str, params: dict[str, Any], restart: Path,
+             templates: dict[str, Path]) -> dict[str, tuple[str, str]]:
+    """Name -> (deck text, how the engine is started: see :func:`launch`) for one engine."""
+    out = {"bare": (bare_deck(params, restart), "stage")}
+    for label, tdir in templates.items():
+        deck = render_vibrate(tdir, params, restart)
+        name = "deck" if label == "now" else f"deck {label}"
+        out[name] = (deck, "stage")
+        out[f"{name} − series"] = (without(deck, "fix series"), "stage")
+        out[f"{name} − dumps"] = (without(deck, "dump snap", "dump_modify snap"), "stage")
+        if engine == "lammps":
+            out[f"{name} − guard"] = (without(deck, "fix guard"), "stage")
+            if "custom/gz" in deck:
+                plain = substitute(deck, "custom/gz", "custom")
+                out[f"{name}, dumps uncompressed"] = (
+                    substitute(plain, "dump.lammpstrj.gz", "dump.lammpstrj"), "stage")
+        # the wall's per-atom force store that fed p (the decks before the floor work)
+        store, bare = ((" contacts\n", "\n") if engine == "lammps"
+                       else (" store_force yes", ""))
+        if store in deck:
+            out[f"{name} − series − plate force"] = (
+                substitute(without(deck, "fix series", "compute p"), store, bare), "stage")
+    if engine == "lammps":
+        out["deck, lmp wrapper"] = (out["deck"][0], "wrapper")
+    else:
+        out["deck, Open MPI default start"] = (out["deck"][0], "mpi default")
     return out
 
 
-def throughput(work: Path) -> list[dict]:
-    periods = STEPS / 200_000
-    base = {"W": 16.0, "N": 800, "Gamma": [3.0], "f": [10.0]}
-    variants = {
-        "production": {},
-        "no outputs": {"series_interval": 1.0, "dumps_per_period": 1},
-        "dense dumps": {"dumps_per_period": 2000},
-    }
-    cfg0 = scene_config(base, relax={"steps": 400_000})
-    restart = relaxed_pile(cfg0, work / "pile")
-    rows = []
-    for ranks in (1, 2):
-        for name, vib in variants.items():
-            if ranks == 2 and name == "dense dumps":
-                continue
-            cfg = scene_config(base, relax={"steps": 400_000}, engine={"mpi_ranks": ranks},
-                               vibrate={"periods": periods, **vib})
-            run = work / f"{name.replace(' ', '_')}_{ranks}"
-            s = vibrate_point(cfg, restart, 3.0, 10.0, run)
-            rows.append({"variant": name, "ranks": ranks, "steps": s["steps"],
-                         "steps_per_s": s["steps_per_s"], "engine_wall_s": s["engine_wall_s"],
-                         "stage_wall_s": s["wall_s"],
-                         "bytes_written": sum(s["bytes"].values()),
-                         **breakdown(run / "log.lammps")})
-            print(rows[-1], flush=True)
-    return rows
+# ---------------------------------------------------------------- running and timing
 
 
-def dag_overhead(work: Path) -> dict[str, float]:
-    """Quick profile through Snakemake on 1 core against the sum of its engine runs."""
-    work.mkdir(parents=True, exist_ok=True)
-    (work / "config.yaml").write_text((ROOT / "config" / "quick.yaml").read_text())
+def launch(engine: str, how: str) -> tuple[list[str], dict[str, str]]:
+    """Command and environment of one engine start. ``how``: "stage" (as the stages start
+    it: decks.engine), "wrapper" (LAMMPS through the wheel's Python entry point ``lmp``)
+    or "mpi default" (LIGGGHTS under Open MPI's default singleton start, with ``orted``)."""
+    cmd, env = engine_command(engine, 1), engine_env(engine)
+    if how == "wrapper":
+        cmd = [str(Path(sys.executable).parent / "lmp")]
+    elif how == "mpi default":
+        env = {k: v for k, v in env.items() if not k.startswith("OMPI_MCA_")}
+    return cmd + (["-nocite"] if engine == "lammps" else []), env
+
+
+def run_deck(deck: str, engine: str, how: str, workdir: Path,
+             runs: bool = True) -> dict[str, float]:
+    """Run one deck; loop, wall and CPU seconds (and steps) of the engine process.
+
+    ``runs``: the deck has a ``run`` command (the pile converters have none).
+    """
+    if workdir.exists():
+        shutil.rmtree(workdir)
+    workdir.mkdir(parents=True)
+    (workdir / "in.deck").write_text(deck)
+    cmd, env = launch(engine, how)
+    cmd += ["-in", "in.deck", "-log", "log", "-screen", "none"]
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    subprocess.run([sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
-                    "--directory", str(work), "--configfile", str(work / "config.yaml"),
-                    "--cores", "1", "--quiet"], check=True, capture_output=True)
-    total = time.perf_counter() - start
-    engine = 0.0
-    for f in work.glob("results/*/seed*/relax/relax.json"):
-        engine += json.loads(f.read_text())["wall_s"]
-    for f in work.glob("results/*/seed*/G*/summary.json"):
-        engine += json.loads(f.read_text())["engine_wall_s"]
-    return {"dag_wall_s": total, "engine_wall_s_sum": engine,
-            "overhead_fraction": (total - engine) / total}
+    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=False,
+                          env=env)
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    text = (workdir / "log").read_text(errors="replace") if (workdir / "log").exists() else ""
+    _, errors, loops = parse_log(text)
+    if proc.returncode or errors or (runs and not loops):
+        raise RuntimeError(f"{engine} failed in {workdir}: {errors or proc.stderr[-2000:]}")
+    out = {"loop_s": sum(t for t, _, _ in loops), "steps": sum(s for _, s, _ in loops),
+           "wall_s": wall, "cpu_s": (after.ru_utime - before.ru_utime)
+           + (after.ru_stime - before.ru_stime)}
+    dump = workdir / "dump.lammpstrj"
+    if dump.exists():  # LIGGGHTS: the stage compresses the plain dump after the run
+        start = time.perf_counter()
+        stages._gzip(dump, workdir / "dump.lammpstrj.gz")
+        out["post_s"] = time.perf_counter() - start
+    return out
+
+
+def piles(root: Path, scene: str) -> dict[str, Path]:
+    """The relaxed pile of ``scene``: the LAMMPS restart, its data file, a LIGGGHTS restart."""
+    system, relax_steps, particles = SCENES[scene]
+    cfg = scene_config({**system, "Gamma": [GAMMA], "f": [F]}, relax={"steps": relax_steps},
+                       particles=particles)
+    restart = relaxed_pile(cfg, root / scene)
+    data, lig = root / scene / "pile.data", root / scene / "pile.lig.restart"
+    if not lig.exists():
+        run_deck(TO_DATA.format(restart=restart.resolve(), data=data.resolve()), "lammps",
+                 "stage", root / scene / "to_data", runs=False)
+        run_deck(TO_LIGGGHTS.format(data=data.resolve(), restart=lig.resolve(),
+                                    density=cfg["particles"]["areal_density"]),
+                 "liggghts", "stage", root / scene / "to_liggghts", runs=False)
+    return {"lammps": restart, "liggghts": lig}
+
+
+def scene_params(scene: str, engine: str, steps: int) -> dict[str, Any]:
+    system, relax_steps, particles = SCENES[scene]
+    periods = steps * 5e-7 * F  # steps at the default timestep
+    cfg = scene_config({**system, "Gamma": [GAMMA], "f": [F]}, relax={"steps": relax_steps},
+                       particles=particles, engine={"name": engine},
+                       vibrate={"periods": periods})
+    params = vibrate_params(cfg, Point("bench", 1, GAMMA, F))
+    assert params["steps"] == steps, params["steps"]
+    return params
+
+
+def all_jobs(work: Path, steps: int, templates: dict[str, Path],
+             scenes: tuple[str, ...] = tuple(SCENES)) -> dict[tuple[str, str, str],
+                                                               tuple[str, str]]:
+    """(scene, engine, variant) -> (deck, how it starts): every variant on the main
+    scene, bare and deck on the others."""
+    jobs = {}
+    for scene in scenes:
+        pile = piles(work / "piles", scene)
+        for engine in ("lammps", "liggghts"):
+            params = scene_params(scene, engine, steps)
+            if scene == "main":
+                chosen = variants(engine, params, pile[engine], templates)
+            else:
+                chosen = {"bare": (bare_deck(params, pile[engine]), "stage"),
+                          "deck": (render_vibrate(templates["now"], params, pile[engine]),
+                                   "stage")}
+            jobs.update({(scene, engine, name): v for name, v in chosen.items()})
+    return jobs
+
+
+def measure(jobs: dict[tuple[str, str, str], tuple[str, str]], repeats: int,
+            work: Path) -> pd.DataFrame:
+    """Every job once per repetition, in a fixed alternating order; one row per run."""
+    rows = []
+    for rep in range(repeats):
+        for (scene, engine, variant), (deck, how) in jobs.items():
+            slug = re.sub(r"[^A-Za-z0-9]+", "_", f"{scene}_{engine}_{variant}")
+            r = run_deck(deck, engine, how, work / slug)
+            rows.append({"scene": scene, "engine": engine, "variant": variant, "rep": rep,
+                         **r})
+            print(f"{rep} {scene:6s} {engine:8s} {variant:40s} loop {r['loop_s']:7.3f} s  "
+                  f"wall {r['wall_s']:7.3f} s  cpu {r['cpu_s']:7.3f} s", flush=True)
+    return pd.DataFrame(rows)
+
+
+def instructions(deck: str, engine: str, workdir: Path) -> int:
+    """Instructions the engine executes on ``deck`` (valgrind's callgrind)."""
+    shutil.rmtree(workdir, ignore_errors=True)
+    workdir.mkdir(parents=True)
+    (workdir / "in.deck").write_text(deck)
+    cmd, env = launch(engine, "stage")
+    cmd = ["valgrind", "--tool=callgrind", "--callgrind-out-file=cg.out", *cmd,
+           "-in", "in.deck", "-log", "log", "-screen", "none"]
+    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=True,
+                          env=env)
+    return int(re.search(r"Collected : (\d+)", proc.stderr).group(1))
+
+
+def callgrind(work: Path, steps: tuple[int, int], templates: dict[str, Path],
+              names: list[str] | None = None) -> pd.DataFrame:
+    """Instructions per step on the main scene from two run lengths' difference (start-up,
+    reading the pile, cancels), for the variants ``names`` (default: all started as the
+    stages start them);
+    two at a time (counts do not depend on load)."""
+    short, long = (all_jobs(work, n, templates, ("main",)) for n in steps)
+    keys = [k for k, (_, how) in short.items()
+            if how == "stage" and (names is None or k[2] in names)]
+
+    def count(key: tuple[str, str, str]) -> dict[str, Any]:
+        slug = re.sub(r"[^A-Za-z0-9]+", "_", "_".join(key))
+        counts = [instructions(jobs[key][0], key[1], work / "cg" / f"{slug}_{n}")
+                  for jobs, n in ((short, steps[0]), (long, steps[1]))]
+        row = {"scene": key[0], "engine": key[1], "variant": key[2],
+               "instructions_per_step": (counts[1] - counts[0]) / (steps[1] - steps[0])}
+        print(row, flush=True)
+        return row
+
+    with ThreadPoolExecutor(2) as pool:
+        table = pd.DataFrame(list(pool.map(count, keys)))
+    bare = table[table["variant"] == "bare"].set_index("engine")["instructions_per_step"]
+    table["over_bare"] = table["instructions_per_step"] / table["engine"].map(bare)
+    return table
+
+
+# ---------------------------------------------------------------- the report
+
+
+def summarise(runs: pd.DataFrame) -> pd.DataFrame:
+    g = runs.groupby(["scene", "engine", "variant"], sort=False)
+    table = g.agg(steps=("steps", "first"), loop_s=("loop_s", "min"),
+                  loop_max=("loop_s", "max"), wall_s=("wall_s", "min"),
+                  wall_max=("wall_s", "max"), cpu_s=("cpu_s", "min"),
+                  cpu_max=("cpu_s", "max")).reset_index()
+    if "post_s" in runs:
+        table["post_s"] = g["post_s"].min().to_numpy()
+    for col in ("loop", "wall", "cpu"):
+        table[f"{col}_spread"] = table[f"{col}_max"] / table[f"{col}_s"] - 1.0
+        table = table.drop(columns=f"{col}_max")
+    table["steps_per_s"] = table["steps"] / table["loop_s"]
+    table["ranks"] = 1
+    bare = table[table["variant"] == "bare"].set_index(["scene", "engine"])
+    for col in ("loop_s", "wall_s", "cpu_s"):
+        ref = bare[col].reindex(pd.MultiIndex.from_frame(table[["scene", "engine"]]))
+        table[f"{col.split('_')[0]}_over_bare"] = table[col].to_numpy() / ref.to_numpy()
+    return table
+
+
+def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str) -> str:
+    main = table[table["scene"] == "main"]
+    lines = [
+        f"# Per-step cost at the bare-engine floor, 800 disks (Γ = 3, {steps:.0e} steps)", "",
+        f"Minimum of {repeats} alternating repetitions in one process (spread: max / min − 1)"
+        "; loop: the engine's own loop time; wall and CPU: the engine process (the LAMMPS "
+        "binary itself, as decks.engine starts it, except the `lmp wrapper` row; LIGGGHTS "
+        "as an isolated Open MPI singleton, except the `Open MPI default start` row). "
+        "Ratios are to the same engine's bare deck. `deck` is templates/ now, "
+        f"`deck before` templates/ at {before}.", "",
+        "| engine | variant | loop (s) | spread | steps/s | loop / bare | wall (s) |"
+        " wall / bare | CPU (s) | CPU / bare |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for _, r in main.iterrows():
+        lines.append(
+            f"| {r['engine']} | {r['variant']} | {r['loop_s']:.3f} | "
+            f"{100 * r['loop_spread']:.1f} % | {r['steps_per_s']:.3g} | "
+            f"{r['loop_over_bare']:.3f} | {r['wall_s']:.3f} | {r['wall_over_bare']:.3f} | "
+            f"{r['cpu_s']:.3f} | {r['cpu_over_bare']:.3f} |")
+    post = main.dropna(subset=["post_s"]) if "post_s" in main else main.iloc[:0]
+    if len(post):
+        lines += ["", "LIGGGHTS writes plain-text dumps; the stage gzips them after the run: "
+                  f"{post['post_s'].min():.3f} s for {steps:.0e} steps (not in the wall "
+                  "times above)."]
+    scenes = table[table["variant"].isin(["bare", "deck"])]
+    lines += ["", "## Which engine is faster, per scene (loop time, min over repetitions)", "",
+              "| scene | variant | LAMMPS steps/s | LIGGGHTS steps/s | LIGGGHTS / LAMMPS |",
+              "| --- | --- | --- | --- | --- |"]
+    for (scene, variant), sub in scenes.groupby(["scene", "variant"], sort=False):
+        s = sub.set_index("engine")["steps_per_s"]
+        lines.append(f"| {scene} | {variant} | {s['lammps']:.4g} | {s['liggghts']:.4g} | "
+                     f"{s['liggghts'] / s['lammps']:.2f} |")
+    return "\n".join(lines)
+
+
+def instructions_markdown(cg: pd.DataFrame, args: argparse.Namespace) -> str:
+    n1, n2 = args.callgrind
+    lines = ["# Instructions per step, 800 disks (Γ = 3; callgrind)", "",
+             f"Runs of {n1} and {n2} steps differenced (start-up and reading the pile "
+             "cancel); independent of the machine's load. `deck` is templates/ now, "
+             f"`deck before` templates/ at {args.before}.", "",
+             "| engine | variant | instructions / step | / bare |", "| --- | --- | --- | --- |"]
+    lines += [f"| {r['engine']} | {r['variant']} | {r['instructions_per_step']:.4g} | "
+              f"{r['over_bare']:.3f} |" for _, r in cg.iterrows()]
+    return "\n".join(lines)
 
 
 def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--steps", type=int, default=100_000)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--before", default=BEFORE, help="git revision of the 'before' templates")
+    ap.add_argument("--callgrind", type=int, nargs=2, metavar=("N1", "N2"),
+                    help="count instructions per step instead (runs of N1 and N2 steps); "
+                    "writes results/engine_instructions.*")
+    ap.add_argument("--variants", nargs="+", help="with --callgrind: only these variants")
+    ap.add_argument("--work", type=Path, help="keep piles and runs here (default: a tmp dir)")
+    args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        rows = throughput(Path(tmp))
-        dag = dag_overhead(Path(tmp) / "dag")
-    table = pd.DataFrame(rows)
-    one = table[(table["ranks"] == 1)].set_index("variant")
-    two = table[(table["ranks"] == 2)].set_index("variant")
-    prod = one.loc["production"]
-    lines = [
-        "# Engine throughput, 800 disks (Γ = 3, 10⁵ steps)", "",
-        "| variant | ranks | steps/s | Pair % | Neigh % | Comm % | Output % | Modify % |"
-        " bytes written |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for _, r in table.iterrows():
-        lines.append(f"| {r['variant']} | {r['ranks']} | {r['steps_per_s']:.0f} | "
-                     f"{r['pct_Pair']:.1f} | {r['pct_Neigh']:.1f} | {r['pct_Comm']:.1f} | "
-                     f"{r['pct_Output']:.1f} | {r['pct_Modify']:.1f} | "
-                     f"{r['bytes_written']:.3g} |")
-    bare = one.loc["no outputs", "steps_per_s"]
-    dense = one.loc["dense dumps"]
-    lines += [
-        "",
-        f"- production outputs cost {100 * (1 - prod['steps_per_s'] / bare):.1f} % of the "
-        "bare engine's speed; dense dumps (every 100 steps) would cost "
-        f"{100 * (1 - dense['steps_per_s'] / bare):.1f} % and write "
-        f"{dense['bytes_written'] / prod['bytes_written']:.0f}× the bytes.",
-        f"- 2 MPI ranks: {two.loc['production', 'steps_per_s'] / prod['steps_per_s']:.2f}× the "
-        "1-rank speed on the 2-core machine.",
-        f"- a stage's own overhead (render, checks, summary) over its engine run: "
-        f"{prod['stage_wall_s'] - prod['engine_wall_s']:.2f} s.",
-        f"- the quick profile's DAG on 1 core took {dag['dag_wall_s']:.1f} s, of which the "
-        f"engine {dag['engine_wall_s_sum']:.1f} s: Snakemake + analysis + figures "
-        f"overhead {100 * dag['overhead_fraction']:.0f} %.",
-    ]
-    write_results("engine", table, "\n".join(lines), {"dag": dag})
-    print("\n".join(lines))
+        work = args.work or Path(tmp)
+        templates = {"now": ROOT / "templates",
+                     "before": _templates_at(args.before, work / "before")}
+        if args.callgrind:
+            cg = callgrind(work, tuple(args.callgrind), templates, args.variants)
+            write_results("engine_instructions", cg, instructions_markdown(cg, args),
+                          {"steps": args.callgrind, "before": args.before})
+            print(instructions_markdown(cg, args))
+            return
+        runs = measure(all_jobs(work, args.steps, templates), args.repeats, work / "runs")
+    table = summarise(runs)
+    md = markdown(table, args.steps, args.repeats, args.before)
+    write_results("engine", table, md, {"steps": args.steps, "repeats": args.repeats,
+                                        "before": args.before, "runs": runs.to_dict("records")})
+    print(md)
 
 
 if __name__ == "__main__":

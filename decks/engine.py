@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import importlib.metadata
+import importlib.util
+import os
 import re
 import shutil
 import subprocess
@@ -39,6 +42,21 @@ def _tool(name: str) -> str:
     return found
 
 
+def _wheel_lmp() -> tuple[str, str] | None:
+    """The lammps wheel's own ``lmp`` binary and its MPICH library folder, or None.
+
+    The wheel's ``bin/lmp`` is a Python entry point that only puts that folder on
+    ``LD_LIBRARY_PATH`` and starts the binary: about 0.1 s per run (bench/engine.py).
+    """
+    spec = importlib.util.find_spec("lammps")
+    try:
+        mpi = next(p for p in importlib.metadata.files("mpich") or () if "libmpi.so" in str(p))
+    except (importlib.metadata.PackageNotFoundError, StopIteration):
+        return None
+    exe = Path(spec.submodule_search_locations[0]) / "lmp" if spec else None
+    return (str(exe), str(Path(mpi.locate()).parent.resolve())) if exe and exe.exists() else None
+
+
 def engine_command(engine: str, ranks: int) -> list[str]:
     """The command line that starts ``engine`` (lammps: the pinned PyPI wheel's ``lmp``,
     under its MPICH ``mpirun`` for several ranks; liggghts: Debian's ``liggghts``)."""
@@ -47,8 +65,23 @@ def engine_command(engine: str, ranks: int) -> list[str]:
         if not exe:
             raise EngineError("LIGGGHTS not found: apt-get install -y liggghts")
         return [exe]
-    lmp = [_tool("lmp")]
+    wheel = _wheel_lmp()
+    lmp = [wheel[0] if wheel else _tool("lmp")]
     return lmp if ranks == 1 else [_tool("mpirun"), "-np", str(ranks), *lmp]
+
+
+def engine_env(engine: str) -> dict[str, str]:
+    """The environment ``engine`` runs in: the wheel's MPICH on ``LD_LIBRARY_PATH`` for
+    lammps; for liggghts (one rank), Open MPI as a singleton that starts no ``orted`` and
+    opens no network transports, which saves about 0.45 s per start (bench/engine.py)."""
+    env = dict(os.environ)
+    if engine == "liggghts":
+        env.update(OMPI_MCA_ess_singleton_isolated="1", OMPI_MCA_btl="self",
+                   OMPI_MCA_pml="ob1")
+    elif wheel := _wheel_lmp():
+        env["LD_LIBRARY_PATH"] = os.pathsep.join(
+            p for p in (env.get("LD_LIBRARY_PATH"), wheel[1]) if p)
+    return env
 
 
 _LOOP = re.compile(r"^Loop time of (\S+) on \d+ procs for (\d+) steps with (\d+) atoms", re.M)
@@ -99,7 +132,7 @@ def run_engine(
     start = time.perf_counter()
     with stdout.open("w") as out:
         proc = subprocess.run(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
-                              check=False)
+                              check=False, env=engine_env(engine))
     wall = time.perf_counter() - start
     text = log.read_text(errors="replace") if log.exists() else ""
     version, errors, loops = parse_log(text)
