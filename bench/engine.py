@@ -47,11 +47,12 @@ from pathlib import Path
 from typing import Any
 
 import jinja2
+import numpy as np
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.common import relaxed_pile, scene_config, write_results  # noqa: E402
+from bench.common import RESULTS, relaxed_pile, scene_config, write_results  # noqa: E402
 from decks import stages  # noqa: E402
 from decks.engine import engine_command, engine_env, parse_log  # noqa: E402
 from granwave.config import Point, vibrate_params  # noqa: E402
@@ -199,7 +200,7 @@ def bare_deck(params: dict[str, Any], restart: Path) -> str:
 
 
 def variants(engine: str, params: dict[str, Any], restart: Path,
-             templates: dict[str, Path]) -> dict[str, tuple[str, str]]:
+             templates: dict[str, Path], mpi: bool = False) -> dict[str, tuple[str, str]]:
     """Name -> (deck text, how the engine is started: see :func:`launch`) for one engine."""
     out = {"bare": (bare_deck(params, restart), "stage")}
     for label, tdir in templates.items():
@@ -222,6 +223,11 @@ def variants(engine: str, params: dict[str, Any], restart: Path,
                 substitute(without(deck, "fix series", "compute p"), store, bare), "stage")
     if engine == "lammps":
         out["deck, lmp wrapper"] = (out["deck"][0], "wrapper")
+        if mpi:
+            out["deck, 2 MPI ranks"] = (out["deck"][0], "2 ranks")
+        every = f"custom/gz {params['dump_every']} "
+        out["deck, dense dumps"] = (substitute(out["deck"][0], every, "custom/gz 100 "),
+                                    "stage")
     else:
         out["deck, Open MPI default start"] = (out["deck"][0], "mpi default")
     return out
@@ -232,9 +238,10 @@ def variants(engine: str, params: dict[str, Any], restart: Path,
 
 def launch(engine: str, how: str) -> tuple[list[str], dict[str, str]]:
     """Command and environment of one engine start. ``how``: "stage" (as the stages start
-    it: decks.engine), "wrapper" (LAMMPS through the wheel's Python entry point ``lmp``)
-    or "mpi default" (LIGGGHTS under Open MPI's default singleton start, with ``orted``)."""
-    cmd, env = engine_command(engine, 1), engine_env(engine)
+    it: decks.engine), "2 ranks" (LAMMPS under mpirun), "wrapper" (LAMMPS through the
+    wheel's Python entry point ``lmp``) or "mpi default" (LIGGGHTS under Open MPI's default
+    singleton start, with ``orted``)."""
+    cmd, env = engine_command(engine, 2 if how == "2 ranks" else 1), engine_env(engine)
     if how == "wrapper":
         cmd = [str(Path(sys.executable).parent / "lmp")]
     elif how == "mpi default":
@@ -303,8 +310,8 @@ def scene_params(scene: str, engine: str, steps: int) -> dict[str, Any]:
 
 
 def all_jobs(work: Path, steps: int, templates: dict[str, Path],
-             scenes: tuple[str, ...] = tuple(SCENES)) -> dict[tuple[str, str, str],
-                                                               tuple[str, str]]:
+             scenes: tuple[str, ...] = tuple(SCENES), mpi: bool = False,
+             ) -> dict[tuple[str, str, str], tuple[str, str]]:
     """(scene, engine, variant) -> (deck, how it starts): every variant on the main
     scene, bare and deck on the others."""
     jobs = {}
@@ -313,7 +320,7 @@ def all_jobs(work: Path, steps: int, templates: dict[str, Path],
         for engine in ("lammps", "liggghts"):
             params = scene_params(scene, engine, steps)
             if scene == "main":
-                chosen = variants(engine, params, pile[engine], templates)
+                chosen = variants(engine, params, pile[engine], templates, mpi)
             else:
                 chosen = {"bare": (bare_deck(params, pile[engine]), "stage"),
                           "deck": (render_vibrate(templates["now"], params, pile[engine]),
@@ -379,6 +386,19 @@ def callgrind(work: Path, steps: tuple[int, int], templates: dict[str, Path],
 # ---------------------------------------------------------------- the report
 
 
+def series_agreement(work: Path) -> dict[str, float]:
+    """Per engine, the largest difference between the series of ``deck`` and ``deck before``
+    (last repetition, main scene) in any column, relative to that column's largest value:
+    the floor work changed how the outputs are computed, not what they are."""
+    out = {}
+    for engine in ("lammps", "liggghts"):
+        now, before = (np.loadtxt(work / f"main_{engine}_{v}" / "series.txt", ndmin=2)
+                       for v in ("deck", "deck_before"))
+        scale = np.maximum(np.abs(before).max(axis=0), 1e-300)
+        out[engine] = float((np.abs(now - before).max(axis=0) / scale).max())
+    return out
+
+
 def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     g = runs.groupby(["scene", "engine", "variant"], sort=False)
     table = g.agg(steps=("steps", "first"), loop_s=("loop_s", "min"),
@@ -391,7 +411,7 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
         table[f"{col}_spread"] = table[f"{col}_max"] / table[f"{col}_s"] - 1.0
         table = table.drop(columns=f"{col}_max")
     table["steps_per_s"] = table["steps"] / table["loop_s"]
-    table["ranks"] = 1
+    table["ranks"] = table["variant"].map({"deck, 2 MPI ranks": 2}).fillna(1).astype(int)
     bare = table[table["variant"] == "bare"].set_index(["scene", "engine"])
     for col in ("loop_s", "wall_s", "cpu_s"):
         ref = bare[col].reindex(pd.MultiIndex.from_frame(table[["scene", "engine"]]))
@@ -399,7 +419,8 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     return table
 
 
-def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str) -> str:
+def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str,
+             agreement: dict[str, float]) -> str:
     main = table[table["scene"] == "main"]
     lines = [
         f"# Per-step cost at the bare-engine floor, 800 disks (Γ = 3, {steps:.0e} steps)", "",
@@ -424,14 +445,26 @@ def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str) -> str:
         lines += ["", "LIGGGHTS writes plain-text dumps; the stage gzips them after the run: "
                   f"{post['post_s'].min():.3f} s for {steps:.0e} steps (not in the wall "
                   "times above)."]
+    lines += ["", "The series of `deck` and `deck before` (same pile, same steps) differ by at "
+              "most "
+              + ", ".join(f"{v:.1g} ({e})" for e, v in agreement.items())
+              + " of each column's largest value."]
+    cg = RESULTS / "engine_instructions.md"
+    if cg.exists():  # bench/engine.py --callgrind
+        lines += ["", "## Instructions per step", "",
+                  *cg.read_text().splitlines()[2:]]
     scenes = table[table["variant"].isin(["bare", "deck"])]
-    lines += ["", "## Which engine is faster, per scene (loop time, min over repetitions)", "",
-              "| scene | variant | LAMMPS steps/s | LIGGGHTS steps/s | LIGGGHTS / LAMMPS |",
-              "| --- | --- | --- | --- | --- |"]
+    lines += ["", "## Which engine is faster, per scene", "",
+              f"Γ = 3, {steps:.0e} steps; steps/s from the loop time, wall: the whole engine "
+              "process (start-up, reading the pile, the run).", "",
+              "| scene | variant | LAMMPS steps/s | LIGGGHTS steps/s | LIGGGHTS / LAMMPS |"
+              " LAMMPS wall (s) | LIGGGHTS wall (s) |",
+              "| --- | --- | --- | --- | --- | --- | --- |"]
     for (scene, variant), sub in scenes.groupby(["scene", "variant"], sort=False):
-        s = sub.set_index("engine")["steps_per_s"]
+        s, w = (sub.set_index("engine")[c] for c in ("steps_per_s", "wall_s"))
         lines.append(f"| {scene} | {variant} | {s['lammps']:.4g} | {s['liggghts']:.4g} | "
-                     f"{s['liggghts'] / s['lammps']:.2f} |")
+                     f"{s['liggghts'] / s['lammps']:.2f} | {w['lammps']:.3f} | "
+                     f"{w['liggghts']:.3f} |")
     return "\n".join(lines)
 
 
@@ -455,6 +488,8 @@ def main() -> None:
     ap.add_argument("--callgrind", type=int, nargs=2, metavar=("N1", "N2"),
                     help="count instructions per step instead (runs of N1 and N2 steps); "
                     "writes results/engine_instructions.*")
+    ap.add_argument("--mpi", action="store_true",
+                    help="also the LAMMPS deck on 2 MPI ranks (both cores: an idle machine only)")
     ap.add_argument("--variants", nargs="+", help="with --callgrind: only these variants")
     ap.add_argument("--work", type=Path, help="keep piles and runs here (default: a tmp dir)")
     args = ap.parse_args()
@@ -468,11 +503,14 @@ def main() -> None:
                           {"steps": args.callgrind, "before": args.before})
             print(instructions_markdown(cg, args))
             return
-        runs = measure(all_jobs(work, args.steps, templates), args.repeats, work / "runs")
+        runs = measure(all_jobs(work, args.steps, templates, mpi=args.mpi), args.repeats,
+                       work / "runs")
+        agreement = series_agreement(work / "runs")
     table = summarise(runs)
-    md = markdown(table, args.steps, args.repeats, args.before)
+    md = markdown(table, args.steps, args.repeats, args.before, agreement)
     write_results("engine", table, md, {"steps": args.steps, "repeats": args.repeats,
-                                        "before": args.before, "runs": runs.to_dict("records")})
+                                        "before": args.before, "series_agreement": agreement,
+                                        "runs": runs.to_dict("records")})
     print(md)
 
 

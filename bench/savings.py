@@ -71,10 +71,11 @@ def main() -> None:
                  "costly_s": n_main * (point_s + relax_s)})
     engine = RESULTS / "engine.csv"
     if engine.exists():
-        e = pd.read_csv(engine).query("ranks == 1").set_index("variant")
+        e = pd.read_csv(engine).query("scene == 'main' and engine == 'lammps'")
+        e = e.set_index("variant")
         rows.append({"saving": "dumps 40 per period instead of every 100 steps (10^5 steps)",
-                     "cheap_s": e.loc["production", "engine_wall_s"],
-                     "costly_s": e.loc["dense dumps", "engine_wall_s"]})
+                     "cheap_s": e.loc["deck", "loop_s"],
+                     "costly_s": e.loc["deck, dense dumps", "loop_s"]})
     table = pd.DataFrame(rows)
     table["factor"] = table["costly_s"] / table["cheap_s"]
     lines = ["# Modelling only what each scene needs", "",
