@@ -358,12 +358,12 @@ def instructions(deck: str, engine: str, workdir: Path) -> int:
 
 
 def callgrind(work: Path, steps: tuple[int, int], templates: dict[str, Path],
-              names: list[str] | None = None) -> pd.DataFrame:
-    """Instructions per step on the main scene from two run lengths' difference (start-up,
-    reading the pile, cancels), for the variants ``names`` (default: all started as the
-    stages start them);
-    two at a time (counts do not depend on load)."""
-    short, long = (all_jobs(work, n, templates, ("main",)) for n in steps)
+              names: list[str] | None = None, scenes: tuple[str, ...] = ("main",),
+              ) -> pd.DataFrame:
+    """Instructions per step from two run lengths' difference (start-up, reading the pile,
+    cancels), for the variants ``names`` (default: all started as the stages start them)
+    of ``scenes``; two at a time (counts do not depend on load)."""
+    short, long = (all_jobs(work, n, templates, scenes) for n in steps)
     keys = [k for k, (_, how) in short.items()
             if how == "stage" and (names is None or k[2] in names)]
 
@@ -378,8 +378,24 @@ def callgrind(work: Path, steps: tuple[int, int], templates: dict[str, Path],
 
     with ThreadPoolExecutor(2) as pool:
         table = pd.DataFrame(list(pool.map(count, keys)))
-    bare = table[table["variant"] == "bare"].set_index("engine")["instructions_per_step"]
-    table["over_bare"] = table["instructions_per_step"] / table["engine"].map(bare)
+    return table
+
+
+def merge_instructions(new: pd.DataFrame) -> pd.DataFrame:
+    """``new`` counts over those of results/engine_instructions.csv (other scenes, variants
+    or run lengths kept), each row's ratio to its scene's and engine's bare deck."""
+    old = RESULTS / "engine_instructions.csv"
+    keys = ["scene", "engine", "variant"]
+    table = new
+    if old.exists():
+        prev = pd.read_csv(old)
+        prev = prev[~prev.set_index(keys).index.isin(new.set_index(keys).index)]
+        table = pd.concat([prev, new], ignore_index=True)
+    table = table.drop(columns="over_bare", errors="ignore")
+    bare = table[table["variant"] == "bare"].set_index(["scene", "engine"])
+    ref = bare["instructions_per_step"].reindex(pd.MultiIndex.from_frame(table[["scene",
+                                                                              "engine"]]))
+    table["over_bare"] = table["instructions_per_step"].to_numpy() / ref.to_numpy()
     return table
 
 
@@ -470,13 +486,15 @@ def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str,
 
 def instructions_markdown(cg: pd.DataFrame, args: argparse.Namespace) -> str:
     n1, n2 = args.callgrind
-    lines = ["# Instructions per step, 800 disks (Γ = 3; callgrind)", "",
+    lines = ["# Instructions per step (Γ = 3; callgrind)", "",
              f"Runs of {n1} and {n2} steps differenced (start-up and reading the pile "
              "cancel); independent of the machine's load. `deck` is templates/ now, "
              f"`deck before` templates/ at {args.before}.", "",
-             "| engine | variant | instructions / step | / bare |", "| --- | --- | --- | --- |"]
-    lines += [f"| {r['engine']} | {r['variant']} | {r['instructions_per_step']:.4g} | "
-              f"{r['over_bare']:.3f} |" for _, r in cg.iterrows()]
+             "| scene | engine | variant | instructions / step | / bare |",
+             "| --- | --- | --- | --- | --- |"]
+    lines += [f"| {r['scene']} | {r['engine']} | {r['variant']} | "
+              f"{r['instructions_per_step']:.4g} | {r['over_bare']:.3f} |"
+              for _, r in cg.iterrows()]
     return "\n".join(lines)
 
 
@@ -491,6 +509,8 @@ def main() -> None:
     ap.add_argument("--mpi", action="store_true",
                     help="also the LAMMPS deck on 2 MPI ranks (both cores: an idle machine only)")
     ap.add_argument("--variants", nargs="+", help="with --callgrind: only these variants")
+    ap.add_argument("--scenes", nargs="+", default=["main"], choices=list(SCENES),
+                    help="with --callgrind: these scenes (results merged into the file's)")
     ap.add_argument("--work", type=Path, help="keep piles and runs here (default: a tmp dir)")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
@@ -498,7 +518,8 @@ def main() -> None:
         templates = {"now": ROOT / "templates",
                      "before": _templates_at(args.before, work / "before")}
         if args.callgrind:
-            cg = callgrind(work, tuple(args.callgrind), templates, args.variants)
+            cg = merge_instructions(callgrind(work, tuple(args.callgrind), templates,
+                                              args.variants, tuple(args.scenes)))
             write_results("engine_instructions", cg, instructions_markdown(cg, args),
                           {"steps": args.callgrind, "before": args.before})
             print(instructions_markdown(cg, args))
