@@ -392,6 +392,11 @@ def merge_instructions(new: pd.DataFrame) -> pd.DataFrame:
         prev = prev[~prev.set_index(keys).index.isin(new.set_index(keys).index)]
         table = pd.concat([prev, new], ignore_index=True)
     table = table.drop(columns="over_bare", errors="ignore")
+    order = {"bare": 0, "deck before": 1, "deck": 2}
+    rank = table["variant"].map(lambda v: next(r for k, r in order.items() if v.startswith(k)))
+    table = (table.assign(_s=table["scene"].map(list(SCENES).index), _v=rank)
+             .sort_values(["_s", "engine", "_v"], kind="stable")
+             .drop(columns=["_s", "_v"]).reset_index(drop=True))
     bare = table[table["variant"] == "bare"].set_index(["scene", "engine"])
     ref = bare["instructions_per_step"].reindex(pd.MultiIndex.from_frame(table[["scene",
                                                                               "engine"]]))

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import importlib.metadata
 import importlib.util
 import os
@@ -42,6 +43,7 @@ def _tool(name: str) -> str:
     return found
 
 
+@functools.cache
 def _wheel_lmp() -> tuple[str, str] | None:
     """The lammps wheel's own ``lmp`` binary and its MPICH library folder, or None.
 
