@@ -206,7 +206,10 @@ def variants(engine: str, params: dict[str, Any], restart: Path,
     for label, tdir in templates.items():
         deck = render_vibrate(tdir, params, restart)
         name = "deck" if label == "now" else f"deck {label}"
-        out[name] = (deck, "stage")
+        # the decks before started as the stages started them then
+        then = "stage" if label == "now" else ("wrapper" if engine == "lammps"
+                                                else "mpi default")
+        out[name] = (deck, then)
         out[f"{name} − series"] = (without(deck, "fix series"), "stage")
         out[f"{name} − dumps"] = (without(deck, "dump snap", "dump_modify snap"), "stage")
         if engine == "lammps":
@@ -448,7 +451,9 @@ def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str,
         f"Minimum of {repeats} alternating repetitions in one process (spread: max / min − 1)"
         "; loop: the engine's own loop time; wall and CPU: the engine process (the LAMMPS "
         "binary itself, as decks.engine starts it, except the `lmp wrapper` row; LIGGGHTS "
-        "as an isolated Open MPI singleton, except the `Open MPI default start` row). "
+        "as an isolated Open MPI singleton, except the `Open MPI default start` row; "
+        "`deck before` itself starts as the stages started it then: LAMMPS through the "
+        "wrapper, LIGGGHTS with Open MPI's default start). "
         "Ratios are to the same engine's bare deck. `deck` is templates/ now, "
         f"`deck before` templates/ at {before}.", "",
         "| engine | variant | loop (s) | spread | steps/s | loop / bare | wall (s) |"
