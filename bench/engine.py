@@ -26,7 +26,8 @@ scenes (main W 16 N 800, tube W 1 N 50, single disk) then run bare and deck on b
 instructions per step (valgrind, two run lengths differenced: start-up cancels), a
 load-independent cross-check. Writes results/engine.csv, engine.json and engine.md.
 
-    .venv/bin/python bench/engine.py              # about 6 minutes on one idle core
+    .venv/bin/python bench/engine.py              # about 8 minutes on one idle core
+    .venv/bin/python bench/engine.py --callgrind 1000 6000   # instructions: about 1 hour
     .venv/bin/python bench/engine.py --steps 20000 --repeats 1   # a quick look
 """
 
@@ -443,6 +444,22 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     return table
 
 
+def before_after(main: pd.DataFrame) -> list[str]:
+    """One line per engine: the deck's cost over the bare deck before and after."""
+    out = []
+    for engine, sub in main.groupby("engine", sort=False):
+        r = sub.set_index("variant")
+        if {"deck", "deck before"} <= set(r.index):
+            out.append(f"- {engine}: deck / bare before → after: loop "
+                       f"{r.loc['deck before', 'loop_over_bare']:.3f} → "
+                       f"{r.loc['deck', 'loop_over_bare']:.3f}, wall "
+                       f"{r.loc['deck before', 'wall_over_bare']:.3f} → "
+                       f"{r.loc['deck', 'wall_over_bare']:.3f}, CPU "
+                       f"{r.loc['deck before', 'cpu_over_bare']:.3f} → "
+                       f"{r.loc['deck', 'cpu_over_bare']:.3f}")
+    return [*out, ""] if out else []
+
+
 def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str,
              agreement: dict[str, float]) -> str:
     main = table[table["scene"] == "main"]
@@ -456,6 +473,7 @@ def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str,
         "wrapper, LIGGGHTS with Open MPI's default start). "
         "Ratios are to the same engine's bare deck. `deck` is templates/ now, "
         f"`deck before` templates/ at {before}.", "",
+        *before_after(main),
         "| engine | variant | loop (s) | spread | steps/s | loop / bare | wall (s) |"
         " wall / bare | CPU (s) | CPU / bare |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
@@ -498,7 +516,10 @@ def instructions_markdown(cg: pd.DataFrame, args: argparse.Namespace) -> str:
     n1, n2 = args.callgrind
     lines = ["# Instructions per step (Γ = 3; callgrind)", "",
              f"Runs of {n1} and {n2} steps differenced (start-up and reading the pile "
-             "cancel); independent of the machine's load. `deck` is templates/ now, "
+             "cancel); independent of the machine's load. Those steps are the pile's "
+             "costliest (it still rests on the plate: every contact closed), so fixed-cost "
+             "extras weigh less here than over the timed half period, whose second half "
+             "is a flight. `deck` is templates/ now, "
              f"`deck before` templates/ at {args.before}.", "",
              "| scene | engine | variant | instructions / step | / bare |",
              "| --- | --- | --- | --- | --- |"]

@@ -48,7 +48,7 @@ def _wheel_lmp() -> tuple[str, str] | None:
     """The lammps wheel's own ``lmp`` binary and its MPICH library folder, or None.
 
     The wheel's ``bin/lmp`` is a Python entry point that only puts that folder on
-    ``LD_LIBRARY_PATH`` and starts the binary: about 0.1 s per run (bench/engine.py).
+    ``LD_LIBRARY_PATH`` and starts the binary: 0.03–0.04 s per start (bench/engine.py).
     """
     spec = importlib.util.find_spec("lammps")
     try:
@@ -75,7 +75,7 @@ def engine_command(engine: str, ranks: int) -> list[str]:
 def engine_env(engine: str) -> dict[str, str]:
     """The environment ``engine`` runs in: the wheel's MPICH on ``LD_LIBRARY_PATH`` for
     lammps; for liggghts (one rank), Open MPI as a singleton that starts no ``orted`` and
-    opens no network transports, which saves about 0.45 s per start (bench/engine.py)."""
+    opens no network transports, which saves about 0.3 s per start (bench/engine.py)."""
     env = dict(os.environ)
     if engine == "liggghts":
         env.update(OMPI_MCA_ess_singleton_isolated="1", OMPI_MCA_btl="self",
