@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import functools
+import importlib.metadata
+import importlib.util
+import os
 import re
 import shutil
 import signal
@@ -53,6 +57,22 @@ def _tool(name: str) -> str:
     return found
 
 
+@functools.cache
+def _wheel_lmp() -> tuple[str, str] | None:
+    """The lammps wheel's own ``lmp`` binary and its MPICH library folder, or None.
+
+    The wheel's ``bin/lmp`` is a Python entry point that only puts that folder on
+    ``LD_LIBRARY_PATH`` and starts the binary: 0.03–0.04 s per start (bench/engine.py).
+    """
+    spec = importlib.util.find_spec("lammps")
+    try:
+        mpi = next(p for p in importlib.metadata.files("mpich") or () if "libmpi.so" in str(p))
+    except (importlib.metadata.PackageNotFoundError, StopIteration):
+        return None
+    exe = Path(spec.submodule_search_locations[0]) / "lmp" if spec else None
+    return (str(exe), str(Path(mpi.locate()).parent.resolve())) if exe and exe.exists() else None
+
+
 def engine_command(engine: str, ranks: int) -> list[str]:
     """The command line that starts ``engine`` (lammps: the pinned PyPI wheel's ``lmp``,
     under its MPICH ``mpirun`` for several ranks; liggghts: Debian's ``liggghts``)."""
@@ -61,8 +81,23 @@ def engine_command(engine: str, ranks: int) -> list[str]:
         if not exe:
             raise EngineError("LIGGGHTS not found: apt-get install -y liggghts")
         return [exe]
-    lmp = [_tool("lmp")]
+    wheel = _wheel_lmp()
+    lmp = [wheel[0] if wheel else _tool("lmp")]
     return lmp if ranks == 1 else [_tool("mpirun"), "-np", str(ranks), *lmp]
+
+
+def engine_env(engine: str) -> dict[str, str]:
+    """The environment ``engine`` runs in: the wheel's MPICH on ``LD_LIBRARY_PATH`` for
+    lammps; for liggghts (one rank), Open MPI as a singleton that starts no ``orted`` and
+    opens no network transports, which saves about 0.3 s per start (bench/engine.py)."""
+    env = dict(os.environ)
+    if engine == "liggghts":
+        env.update(OMPI_MCA_ess_singleton_isolated="1", OMPI_MCA_btl="self",
+                   OMPI_MCA_pml="ob1")
+    elif wheel := _wheel_lmp():
+        env["LD_LIBRARY_PATH"] = os.pathsep.join(
+            p for p in (env.get("LD_LIBRARY_PATH"), wheel[1]) if p)
+    return env
 
 
 _LOOP = re.compile(r"^Loop time of (\S+) on \d+ procs for (\d+) steps with (\d+) atoms", re.M)
@@ -125,7 +160,7 @@ def run_engine(
     try:
         with stdout.open("w") as out:
             proc = subprocess.run(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
-                                  check=False)
+                                  check=False, env=engine_env(engine))
     except KeyboardInterrupt:  # subprocess.run has already stopped the engine
         raise interrupted("Ctrl-C") from None
     wall = time.perf_counter() - start
