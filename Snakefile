@@ -83,6 +83,8 @@ rule all:
         "results/aggregate.csv",
         "results/correlations.csv",
         "results/ensemble.csv",
+        "results/onset.csv",
+        "results/dispersion.csv",
         FIGURES,
 
 
@@ -157,11 +159,14 @@ rule aggregate:
         table=report("results/aggregate.csv", category="Tables"),
         corr=report("results/correlations.csv", category="Tables"),
         ensemble=report("results/ensemble.csv", category="Tables"),
+        onset=report("results/onset.csv", category="Tables"),
+        dispersion=report("results/dispersion.csv", category="Tables"),
     log:
         "results/aggregate.log",
     run:
         logged(log[0], pipeline.aggregate, [Path(p) for p in input], Path(output.table),
-               Path(output.corr), Path(output.ensemble))
+               Path(output.corr), Path(output.ensemble), Path(output.onset),
+               Path(output.dispersion))
 
 
 rule figures:
@@ -173,7 +178,7 @@ rule figures:
     log:
         "figures/figures.log",
     params:
-        fig=CFG["figures"],
+        fig={**CFG["figures"], "analysis": CFG["analysis"]},
     run:
         logged(log[0], figures.draw_all, Path(input.table), Path("results"), Path("figures"),
                params.fig, SKIPPED)

@@ -19,14 +19,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
+from analysis import sweep_figures as sf  # noqa: E402
 from analysis.fields import FIELD_NAMES, bin_edges  # noqa: E402
 from analysis.pipeline import MIN_BINS, ensemble  # noqa: E402
 from granwave.config import point_key  # noqa: E402
 
 FIELD_LABELS = {"Vx": "V_x", "Vy": "V_y", "m": "m", "h": "h",
                 "dVx": "∂xV_x", "dVy": "∂xV_y", "dm": "∂xm", "dh": "∂xh"}
-STATE_MARKERS = {"none": ("o", "0.6"), "f/2": ("s", "tab:red"), "f/4": ("D", "tab:blue"),
-                 "other": ("^", "tab:green"), "undetermined": ("x", "k")}
 
 
 def _save(fig: plt.Figure, folder: Path, stem: str) -> None:
@@ -36,17 +35,31 @@ def _save(fig: plt.Figure, folder: Path, stem: str) -> None:
     plt.close(fig)
 
 
+def _independent(table: pd.DataFrame) -> pd.DataFrame:
+    """The runs started from the relaxed pile (not those of a continuation branch)."""
+    return table[table["branch"] == "independent"] if "branch" in table else table
+
+
+def run_dir(results: Path, system: str, row: pd.Series) -> Path:
+    """Run directory of an aggregate-table row of ``system``."""
+    branch = row.get("branch", "independent")
+    key = point_key(float(row["Gamma"]), float(row["f"]))
+    key = key if branch == "independent" or pd.isna(branch) else f"{key}_{branch}"
+    return results / system / f"seed{int(row['seed'])}" / key
+
+
 def _run(results: Path, opts: dict[str, Any], table: pd.DataFrame, gamma: float) -> Path:
     """Run directory of ``gamma`` in the figure system (lowest seed, first f)."""
-    rows = table[(table["system"] == opts["system"]) & np.isclose(table["Gamma"], gamma)]
-    row = rows.sort_values(["seed", "f"]).iloc[0]
-    return results / opts["system"] / f"seed{int(row['seed'])}" / point_key(gamma, row["f"])
+    rows = _independent(table)
+    rows = rows[(rows["system"] == opts["system"]) & np.isclose(rows["Gamma"], gamma)]
+    return run_dir(results, opts["system"], rows.sort_values(["seed", "f"]).iloc[0])
 
 
 def _by_gamma(table: pd.DataFrame, opts: dict[str, Any]) -> pd.DataFrame:
     """The figure system's rows at its first frequency, averaged over seeds. With several
     seeds the error bars are the standard error over seeds; with one, the run's own."""
-    rows = table[table["system"] == opts["system"]]
+    rows = _independent(table)
+    rows = rows[rows["system"] == opts["system"]]
     rows = rows[rows["f"] == rows["f"].min()]
     mean = rows.groupby("Gamma").mean(numeric_only=True).reset_index()
     if rows["seed"].nunique() > 1:
@@ -181,26 +194,6 @@ def fig_tau(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fig
     return fig
 
 
-def fig_phase(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """The (Γ, f) phase diagram: wave state per run, τ/T beside each point."""
-    rows = table[table["system"] == opts["system"]]
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for state, (marker, colour) in STATE_MARKERS.items():
-        sel = rows[rows["wave_state"] == state]
-        if len(sel):
-            ax.scatter(sel["Gamma"], sel["f"], marker=marker, color=colour, s=60, label=state)
-    for _, r in rows.iterrows():
-        text = (f"{r['tau_over_T']:.2f}" if np.isfinite(r["tau_over_T"])
-                else f">{r['tau_lower_bound_over_T']:.1f}")
-        ax.annotate(text, (r["Gamma"], r["f"]), fontsize=7, xytext=(0, 7),
-                    textcoords="offset points", ha="center")
-    ax.set_xlabel("Γ")
-    ax.set_ylabel("f (Hz)")
-    ax.set_title("Wave state (markers) and τ/T (numbers)")
-    ax.legend(frameon=False, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.15))
-    return fig
-
-
 def fig_c_t(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
     """c(t)/c(0) over the steady origins: the source's particle average (solid) and the
     single-particle memory with each bin's mean V_x removed (dashed)."""
@@ -247,9 +240,13 @@ FIGURES: dict[str, Callable[[Path, dict[str, Any], pd.DataFrame], plt.Figure]] =
     "fig3_U_a": fig_u_a,
     "fig4_peak_U_collision_velocity": fig_peaks,
     "fig5_tau": fig_tau,
-    "fig6_phase_diagram": fig_phase,
+    "fig6_phase_diagram": sf.fig_phase,
     "fig7_c_t": fig_c_t,
     "fig8_correlations": fig_correlations,
+    "fig9_wave_amplitude": sf.fig_amplitude,
+    "fig10_dispersion": sf.fig_dispersion,
+    "fig11_wave_states": sf.fig_wave_states,
+    "fig12_tube_flights": sf.fig_tube,
 }
 
 
@@ -271,6 +268,8 @@ def skipped(cfg: dict[str, Any]) -> dict[str, str]:
         out["fig8_correlations"] = (f"no Γ of system '{opts['system']}' is at most "
                                     f"analysis.correlation_max_gamma = "
                                     f"{analysis['correlation_max_gamma']:g}")
+    if opts.get("tube_system") is None:
+        out["fig12_tube_flights"] = "no narrow-tube system (figures.tube_system)"
     return out
 
 

@@ -55,7 +55,7 @@ import pandas as pd
 from analysis import events as ev
 from analysis import flight as fl
 from analysis import steady as st
-from analysis import waves
+from analysis import sweep, waves
 from analysis.fields import FIELD_NAMES, bin_edges, binned_fields
 from analysis.frames import frame_to_lab, series_to_lab
 from analysis.readers import iter_frames, read_series
@@ -397,10 +397,11 @@ def ensemble(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
-              ensemble_csv: Path) -> pd.DataFrame:
+              ensemble_csv: Path, onset_csv: Path | None = None,
+              dispersion_csv: Path | None = None) -> pd.DataFrame:
     """One row per run (``out_csv``, with the r sensitivity columns ``r_<field>_a1`` …),
-    the Γ × field correlation table (``corr_csv``) and the mean and spread over seeds
-    (``ensemble_csv``)."""
+    the Γ × field correlation table (``corr_csv``), the mean and spread over seeds
+    (``ensemble_csv``), and the wave onsets and dispersion (:mod:`analysis.sweep`)."""
     table = pd.DataFrame([read_json(p) for p in obs_files])
     table = table.sort_values(["system", "branch", "seed", "f", "Gamma"]).reset_index(drop=True)
     table.to_csv(out_csv, index=False)
@@ -410,4 +411,9 @@ def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
                       "n_correlation_collisions", *cols]]
     corr.to_csv(corr_csv, index=False)
     ensemble(table).to_csv(ensemble_csv, index=False)
+    if onset_csv is not None:
+        sweep.onsets(table).to_csv(onset_csv, index=False)
+    if dispersion_csv is not None:
+        sweep.dispersion(table, float(table["gravity"].iloc[0])).to_csv(dispersion_csv,
+                                                                        index=False)
     return table

@@ -142,9 +142,8 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
         r = rows[rows["wave_state"] == state].sort_values("wave_amplitude").iloc[-1]
         run = run_dir(results, opts["system"], r)
         fields, t = _steady_fields(run)
-        result = waves.classify(fields, t, float(r["W"]) if "W" in r else _width(run),
-                                opts.get("wave_min_amplitude", 0.05))
         width = _width(run)
+        result = waves.classify(fields, t, width, opts["analysis"]["wave_min_amplitude"])
         spacetime(ax_row[0], fields["s"], t, width, "surface s (cm)", 12)
         spacetime(ax_row[1], fields["Vx"], t, width, "V_x (cm/s)", 12)
         draw_spectrum(ax_row[2], fields, t, result)

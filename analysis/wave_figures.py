@@ -24,7 +24,7 @@ FIELD_LABELS = {"s": "surface s (cm)", "Vx": "V_x (cm/s)", "m": "m (1/cm)", "h":
 FIELD_COLOURS = {"s": "tab:red", "Vx": "tab:blue", "m": "tab:green", "h": "0.4"}
 
 
-def _spacetime(ax: plt.Axes, values: np.ndarray, t_over_T: np.ndarray, width: float,
+def spacetime(ax: plt.Axes, values: np.ndarray, t_over_T: np.ndarray, width: float,
                label: str, periods: int) -> None:
     """The last ``periods`` periods of the x-mean-removed field as an x–t image."""
     per = int(round(1.0 / float(np.median(np.diff(t_over_T)))))
@@ -41,16 +41,10 @@ def _spacetime(ax: plt.Axes, values: np.ndarray, t_over_T: np.ndarray, width: fl
     plt.colorbar(im, ax=ax, fraction=0.05, pad=0.02)
 
 
-def run_figure(fields: dict[str, np.ndarray], t_over_T: np.ndarray, width: float,
-               result: WaveClassification, title: str, path: Path,
-               periods_shown: int = 12) -> None:
-    """One run: s and V_x space–time images (last ``periods_shown`` steady periods), the
-    folded spectrum of every field (power over n, normalised by its off-band median), and
-    Q(n, ε) of the deciding field, with the f/4, f/2 and static bands shaded."""
-    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5))
-    _spacetime(axes[0, 0], fields["s"], t_over_T, width, FIELD_LABELS["s"], periods_shown)
-    _spacetime(axes[1, 0], fields["Vx"], t_over_T, width, FIELD_LABELS["Vx"], periods_shown)
-    ax = axes[0, 1]
+def draw_spectrum(ax: plt.Axes, fields: dict[str, np.ndarray], t_over_T: np.ndarray,
+                  result: WaveClassification) -> None:
+    """The folded spectrum of every field (power over n, normalised by its off-band
+    median) with each field's orders, the f/4, f/2 and static bands shaded."""
     for name in WAVE_FIELDS:
         if name not in fields:
             continue
@@ -69,6 +63,18 @@ def run_figure(fields: dict[str, np.ndarray], t_over_T: np.ndarray, width: float
     ax.set_xlabel("ε (cycles per period, folded: f/4 at 1/4, f/2 at 1/2)")
     ax.set_ylabel("Σ_n Q(n, ε) / off-band median")
     ax.legend(fontsize=7, title="orders (band-wide, max over n)", title_fontsize=7)
+
+
+def run_figure(fields: dict[str, np.ndarray], t_over_T: np.ndarray, width: float,
+               result: WaveClassification, title: str, path: Path,
+               periods_shown: int = 12) -> None:
+    """One run: s and V_x space–time images (last ``periods_shown`` steady periods), the
+    folded spectrum of every field (power over n, normalised by its off-band median), and
+    Q(n, ε) of the deciding field, with the f/4, f/2 and static bands shaded."""
+    fig, axes = plt.subplots(2, 2, figsize=(12, 7.5))
+    spacetime(axes[0, 0], fields["s"], t_over_T, width, FIELD_LABELS["s"], periods_shown)
+    spacetime(axes[1, 0], fields["Vx"], t_over_T, width, FIELD_LABELS["Vx"], periods_shown)
+    draw_spectrum(axes[0, 1], fields, t_over_T, result)
     ax = axes[1, 1]
     name = result.deciding_field or result.amplitude_field
     sp = folded_spectrum(fields[name], t_over_T)
