@@ -2,6 +2,10 @@
 # Every key, its unit and its default: granwave/schema.yaml. CGS units.
 # Add a Gamma or an f below and rerun `snakemake --cores 2`: only the new points run.
 
+# The largest timestep of the measured accuracy front whose errors stay within 1 %
+# (bench/results/timestep.md: dt = 1e-6 s, 1.9x faster than the paper's 5e-7).
+accuracy: 0.01
+
 seeds: [1]
 
 systems:
@@ -19,10 +23,13 @@ systems:
     f: [10.0]
 
 relax:
-  steps: 1000000       # 0.5 s of settling at the paper's timestep
+  steps: 500000        # 0.5 s of settling at dt = 1e-6 (the pile's rms speed stays below
+                       # 1e-2 cm/s from 0.25-0.37 s on, 3 seeds: bench/out/convergence)
 
 vibrate:
-  periods: 30
+  # transients last 5-19 T (bench/results/convergence.md); 60 periods leave at least 40
+  # steady ones: >= 20 steady landings even where the pile lands every 2 T (Γ = 4.5-5)
+  periods: 60
 
 figures:
   system: main
