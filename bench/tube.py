@@ -47,7 +47,13 @@ from bench.common import RESULTS, scene_config, write_results  # noqa: E402
 from decks import stages  # noqa: E402
 from granwave import bouncing_ball as bb  # noqa: E402
 from granwave import physics  # noqa: E402
-from granwave.config import Point, relax_params, timestep_for_accuracy, vibrate_params  # noqa: E402
+from granwave.config import (  # noqa: E402
+    Point,
+    max_gamma_for_overlap,
+    relax_params,
+    timestep_for_accuracy,
+    vibrate_params,
+)
 
 F = 10.0
 T = 1.0 / F
@@ -112,8 +118,26 @@ def timestep(scene: Scene) -> float:
     return dt * math.sqrt(1.0e7 / scene.k_n)
 
 
+def scene_gammas(scene: Scene, gammas: tuple[float, ...]) -> tuple[float, ...]:
+    """The Γ of the grid a scene can be shaken at: a √10 softer contact sinks √10 deeper,
+    so at k_n = 1e6 the impact overlap guard (granwave.config.max_gamma_for_overlap: 5.94
+    at 10 Hz) excludes Γ = 6, where a disk indeed passes through the plate."""
+    if scene.k_n == 1.0e7:
+        return gammas
+    probe = scene_config({"W": 1.0, "N": scene.n, "Gamma": [gammas[0]], "f": [F]},
+                         contact=_soft_contact(scene), timestep=timestep(scene))
+    limit = max_gamma_for_overlap(probe, F)
+    return tuple(g for g in gammas if g <= limit)
+
+
+def _soft_contact(scene: Scene) -> dict[str, float]:
+    soft = math.sqrt(scene.k_n / 1.0e7)
+    return {"k_n": scene.k_n, "k_s": scene.k_n, "gamma_n": 1.0e4 * soft}
+
+
 def config(scene: Scene, gammas: tuple[float, ...]) -> dict[str, Any]:
-    """The validated config of one scene."""
+    """The validated config of one scene (Γ cut by :func:`scene_gammas`)."""
+    gammas = scene_gammas(scene, gammas)
     dt = timestep(scene)
     top: dict[str, Any] = {"relax": {"steps": round(RELAX_TIME / dt)},
                            "vibrate": {"periods": TRANSIENT + WINDOW, "dumps_per_period": 1},
@@ -121,12 +145,8 @@ def config(scene: Scene, gammas: tuple[float, ...]) -> dict[str, Any]:
     if scene.k_n == 1.0e7:
         top["accuracy"] = ACCURACY
     else:
-        soft = math.sqrt(scene.k_n / 1.0e7)
         top["timestep"] = dt
-        top["contact"] = {"k_n": scene.k_n, "k_s": scene.k_n, "gamma_n": 1.0e4 * soft}
-        # a √10 softer contact sinks √10 deeper: at Γ = 6 the impact estimate is 0.76 radii,
-        # past the default guard of 0.75 (granwave.config.max_gamma_for_overlap)
-        top["guards"] = {"max_overlap_fraction": 1.0}
+        top["contact"] = _soft_contact(scene)
     system = {"W": 1.0, "N": scene.n, "Gamma": list(gammas), "f": [F], "walls": scene.walls}
     return scene_config(system, **top)
 
@@ -304,7 +324,8 @@ def main() -> None:
             relax_s = dict(zip(todo, pool.map(relax, todo, [gammas] * len(todo),
                                               [root] * len(todo)), strict=True))
             jobs = [pool.submit(vibrate, sc, g, gammas, root)
-                    for sc in sorted(todo, key=lambda s: -s.n) for g in gammas]
+                    for sc in sorted(todo, key=lambda s: -s.n)
+                    for g in scene_gammas(sc, gammas)]
             results = [j.result() for j in jobs]
         md_s = time.perf_counter() - md_start
     rows = [r for res in results for r in res["rows"]]

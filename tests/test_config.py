@@ -247,7 +247,9 @@ def test_a_figure_with_nothing_to_show_is_skipped():
     del raw["figures"]
     cfg = load_config(raw)
     skip = skipped(cfg)
-    assert list(skip) == ["fig8_correlations"] and "2 bins" in skip["fig8_correlations"]
+    assert sorted(skip) == ["fig12_tube_flights", "fig8_correlations"]
+    assert "2 bins" in skip["fig8_correlations"]
+    assert "no narrow-tube system" in skip["fig12_tube_flights"]  # only one system
     files = figure_files("figures", skip)
     assert "figures/fig8_correlations.png" not in files and "figures/fig1_U_t.png" in files
     raw["systems"] = {"wide": {"W": 4.0, "N": 80, "Gamma": [5.0, 6.0], "f": [10.0]}}
