@@ -164,9 +164,7 @@ rule aggregate:
     log:
         "results/aggregate.log",
     run:
-        logged(log[0], pipeline.aggregate, [Path(p) for p in input], Path(output.table),
-               Path(output.corr), Path(output.ensemble), Path(output.onset),
-               Path(output.dispersion))
+        logged(log[0], pipeline.aggregate, [Path(p) for p in input], *map(Path, output))
 
 
 rule figures:

@@ -26,6 +26,14 @@ STATE_MARKERS = {"none": ("o", "0.6"), "f/2": ("s", "tab:red"), "f/4": ("D", "ta
 BRANCH_STYLE = {"independent": ("o", "-"), "up": ("^", "--"), "down": ("v", ":")}
 
 
+def _why_undetermined(rows: pd.DataFrame) -> str:
+    """The distinct reasons the runs' wave states are undetermined."""
+    if "wave_reason" not in rows:
+        return ""
+    reasons = sorted({str(r) for r in rows["wave_reason"].dropna() if str(r)})
+    return "; ".join(reasons[:3])
+
+
 def _system(table: pd.DataFrame, name: str) -> pd.DataFrame:
     rows = table[table["system"] == name]
     return rows if "branch" in rows else rows.assign(branch="independent")
@@ -89,6 +97,9 @@ def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> p
                 ax.axvline(gc, color=colours[f], ls=ls, lw=0.7)
             ax.errorbar(m["Gamma"], m[col], m[err], marker=marker, ls=ls, capsize=2, ms=4,
                         color=colours[f], label=label)
+        if not np.isfinite(rows[col]).any():
+            ax.text(0.5, 0.5, f"no wave amplitude:\n{_why_undetermined(rows)}", ha="center",
+                    va="center", transform=ax.transAxes, fontsize=8)
         ax.set_xlabel("Γ")
         ax.set_ylabel(f"{band} surface pattern amplitude (cm)")
         ax.set_title(f"{band} band (onset: A² = b + a max(Γ − Γ_c, 0))", fontsize=9)
@@ -111,7 +122,8 @@ def fig_dispersion(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> 
                          sel["lambda_max_over_H"] - sel["lambda_over_H"]],
                         fmt=marker, color=colour, capsize=2, ms=5, label=state)
     if not len(d):
-        ax.text(0.5, 0.5, "no run in a wave state", ha="center", transform=ax.transAxes)
+        ax.text(0.5, 0.5, f"no run in a wave state\n{_why_undetermined(rows)}", ha="center",
+                va="center", transform=ax.transAxes, fontsize=8)
     ax.set_xlabel("f √(H/g)")
     ax.set_ylabel("λ / H")
     ax.set_title("Dispersion of the surface waves", fontsize=10)
@@ -151,7 +163,8 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
                             f"(decided by {r.get('wave_deciding_field', '') or '—'}); "
                             "surface s − its x-mean", fontsize=8)
     if not states:
-        axes[0, 0].text(0.5, 0.5, "no classified run", ha="center")
+        axes[0, 0].text(0.5, 0.5, f"no classified run\n{_why_undetermined(rows)}",
+                        ha="center", va="center", transform=axes[0, 0].transAxes, fontsize=8)
     fig.tight_layout()
     return fig
 

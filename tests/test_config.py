@@ -255,7 +255,7 @@ def test_a_figure_with_nothing_to_show_is_skipped():
     raw["systems"] = {"wide": {"W": 4.0, "N": 80, "Gamma": [5.0, 6.0], "f": [10.0]}}
     skip = skipped(load_config(raw))
     assert "correlation_max_gamma = 4" in skip["fig8_correlations"]
-    assert skipped(load_config(tiny_config())) == {}
+    assert set(skipped(load_config(tiny_config()))) == {"fig12_tube_flights"}
 
 
 def test_mpi_ranks_above_the_cores_warn_with_both_numbers():

@@ -79,7 +79,8 @@ def single_disk(tmp_path_factory):
     (period 1) and 4.5 (period 2): the flights after 4 periods."""
     cfg = scene_config({"W": 1.0, "N": 1, "Gamma": [2.5, 4.5], "f": [10.0]},
                        particles={"radius_std": 0.0}, relax={"steps": 200_000},
-                       vibrate={"periods": 10})
+                       vibrate={"periods": 10},
+                       analysis={"transient": 4, "min_steady_periods": 5})
     work = tmp_path_factory.mktemp("single")
     params = relax_params(cfg, "bench", 1)
     stages.pack(params, work / "pack.data", work / "pack.json")

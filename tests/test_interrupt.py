@@ -19,12 +19,14 @@ import yaml
 
 from analysis.figures import FIGURES
 from tests.conftest import ROOT
+from tests.test_workflow import WAVE_FIGURES
 
 CONFIG = {
     "accuracy": 0.02,  # dt = 2e-6 s
     "systems": {"strip": {"W": 2.0, "N": 40, "Gamma": [2.0, 2.5, 3.0], "f": [10.0]}},
     "relax": {"steps": 100000},
     "vibrate": {"periods": 4},
+    "analysis": {"transient": 1, "min_steady_periods": 2},
 }
 
 
@@ -101,6 +103,12 @@ def test_ctrl_c_then_plain_rerun_continues(tmp_path):
     assert (interrupted / "summary.json").exists()
     assert not list(interrupted.glob("*.incomplete")) and not list(interrupted.glob("*.part*"))
     # end to end: every figure from a system not called main, without a figures block
+    # (but the tube's, which a config of one system skips; and the wave figures say that
+    # 4-period runs leave no wave state)
     for stem in FIGURES:
-        assert (work / "figures" / f"{stem}.png").stat().st_size > 10_000, stem
+        if stem == "fig12_tube_flights":
+            assert not (work / "figures" / f"{stem}.png").exists()
+            continue
+        least = 4_000 if stem in WAVE_FIGURES else 10_000
+        assert (work / "figures" / f"{stem}.png").stat().st_size > least, stem
     assert not _incomplete(work)

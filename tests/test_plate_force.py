@@ -32,7 +32,7 @@ def test_series_p_is_the_walls_force(tmp_path, engine, frame):
         **stages._deck_context(params),
         "restart_file": str(tmp_path / "relax" / "relax.restart"), "series_file": "series.txt",
         "dump_file": "dump.lammpstrj" + (".gz" if engine == "lammps" else ""),
-        "thermo_every": params["steps_per_period"], "resume": 0})
+        "thermo_every": params["steps_per_period"], "resume": 0, "final_file": "final.restart"})
     # the same run with the wall's force store switched on, p written beside it
     keyword, store = STORE[engine]
     lines = deck.splitlines()

@@ -16,6 +16,9 @@ from analysis.figures import FIGURES
 from granwave.config import find_point, load_config, points, runtime_minutes, vibrate_params
 from tests.conftest import ROOT
 
+#: Figures of the wave state, which the quick profile's 10 periods cannot determine.
+WAVE_FIGURES = {"fig9_wave_amplitude", "fig10_dispersion", "fig11_wave_states"}
+
 
 def snakemake(workdir, *args, check=True):
     cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
@@ -61,7 +64,8 @@ def test_quick_profile_on_liggghts(quick_liggghts, quick_run):
     lig = pd.read_csv(quick_liggghts / "results" / "aggregate.csv").set_index(["system", "Gamma"])
     lam = pd.read_csv(quick_run / "results" / "aggregate.csv").set_index(["system", "Gamma"])
     for stem in FIGURES:
-        assert (quick_liggghts / "figures" / f"{stem}.png").stat().st_size > 10_000
+        least = 4_000 if stem in WAVE_FIGURES else 10_000
+        assert (quick_liggghts / "figures" / f"{stem}.png").stat().st_size > least
     summary = (quick_liggghts / "results" / "main" / "seed1" / "G3_f10" / "summary.json")
     assert "LIGGGHTS" in summary.read_text()
     g2_lig, g2_lam = lig.loc[("main", 2.0)], lam.loc[("main", 2.0)]
@@ -82,8 +86,10 @@ def test_quick_profile_end_to_end(quick_run):
                  "dump.lammpstrj.gz", "summary.json", "observables.json", "U_p.csv"):
         assert (run / name).stat().st_size > 0, name
     for stem in FIGURES:
+        # the quick runs are too short for a wave state: those figures say so, and no more
+        least = 4_000 if stem in WAVE_FIGURES else 10_000
         for ext in ("png", "pdf"):
-            assert (quick_run / "figures" / f"{stem}.{ext}").stat().st_size > 10_000, stem
+            assert (quick_run / "figures" / f"{stem}.{ext}").stat().st_size > least, stem
     corr = pd.read_csv(quick_run / "results" / "correlations.csv")
     assert len(pd.read_csv(quick_run / "results" / "ensemble.csv")) == 3
     assert set(corr["system"]) == {"main"}  # the tube's 2–3 bins give no fields
@@ -201,9 +207,9 @@ def test_config_overrides_layer_on_config_yaml(tmp_path):
     proc = _plain_snakemake(tmp_path, "-n", "--quiet", "rules", "--config", "accuracy=0.02")
     assert proc.returncode == 0, proc.stderr
     assert _rules(proc.stdout)["pack"] == 2  # the quick profile's two systems
-    # nested values arrive typed as YAML: before, '5' was "not of type 'number'"
+    # nested values arrive typed as YAML: before, '8' was "not of type 'number'"
     proc = _plain_snakemake(tmp_path, "-n", "--quiet", "rules", "--config",
-                            "vibrate={periods: 5}", "seeds=[1,2]")
+                            "vibrate={periods: 8}", "seeds=[1,2]")
     assert proc.returncode == 0, proc.stderr
     assert _rules(proc.stdout)["pack"] == 4 and _rules(proc.stdout)["vibrate"] == 6
     proc = _plain_snakemake(tmp_path, "-n", "--config", "vibrate={periods: 0.01}")
