@@ -84,10 +84,12 @@ def simulate(workers: int = 2) -> None:
 
 #: The observables whose convergence is judged.
 OBSERVABLES = (*(f"r_{n}" for n in FIELD_NAMES), "tau_over_T", "tau_floor_over_T", "peak_U",
-               "collision_velocity", "wave_order_half", "wave_order_quarter",
-               # the order parameters grow with the strobe samples (power over noise per
-               # bin); the f/2 share and the amplitude do not
-               "wave_share_half", "wave_amplitude")
+               "collision_velocity", "flight_median_over_T",
+               # the wave orders grow with the steady periods (line power over noise); the
+               # surface pattern's amplitudes and λ do not (30-period cuts are too short
+               # for the classifier's 28 steady periods: NaN there)
+               "wave_amplitude", "wave_amplitude_half", "wave_amplitude_quarter",
+               "wave_wavelength")
 #: What is recorded beside them: which part of the run they average.
 CONTEXT = ("transient_over_T", "steady_periods", "n_collisions", "n_correlation_collisions",
            "steady_reason", "wave_state", "tau_censored")
@@ -118,15 +120,20 @@ def analyse_cut(seed: int, gamma: float, periods: int) -> dict:
 
 
 def verdicts(table: pd.DataFrame) -> pd.DataFrame:
-    """Per Γ and observable: seed means at 60 and 120 periods, the seed-to-seed std at 120
-    and whether |mean(120) − mean(60)| ≤ std(120): "yes", "no", or "n/a" with fewer than
-    two seeds analysed at both lengths."""
+    """Per Γ and observable: seed means at 60 and 120 periods (over the seeds analysed at
+    both), the seed-to-seed std at 120 and whether |mean(120) − mean(60)| ≤ std(120):
+    "yes", "no", or "n/a" with fewer than two seeds analysed at both lengths."""
     rows = []
     for gamma, g in table.groupby("Gamma"):
         for name in OBSERVABLES:
-            at = {n: g.loc[g["periods"] == n, name].astype(float) for n in CUTS}
-            m60, m120, sd = at[60].mean(), at[120].mean(), at[120].std(ddof=1)
-            seeds = int(min(at[60].notna().sum(), at[120].notna().sum()))
+            at = {n: g.loc[g["periods"] == n].set_index("seed")[name].astype(float)
+                  for n in CUTS}
+            both = at[60].dropna().index.intersection(at[120].dropna().index)
+            # the change on the seeds analysed at both lengths (a refused seed would
+            # otherwise shift the mean), against the spread over seeds at 120 periods
+            m60, m120 = at[60][both].mean(), at[120][both].mean()
+            sd = at[120].std(ddof=1)
+            seeds = len(both)
             ok = ("n/a" if seeds < 2 or not np.isfinite(sd)
                   else "yes" if abs(m120 - m60) <= sd else "no")
             rows.append({"Gamma": gamma, "observable": name, "mean_30": at[30].mean(),
