@@ -45,6 +45,7 @@ from analysis.frames import series_to_lab  # noqa: E402
 from analysis.readers import read_series  # noqa: E402
 from bench.common import RESULTS, scene_config, write_results  # noqa: E402
 from decks import stages  # noqa: E402
+from decks.engine import EngineError  # noqa: E402
 from granwave import bouncing_ball as bb  # noqa: E402
 from granwave import physics  # noqa: E402
 from granwave.config import (  # noqa: E402
@@ -169,7 +170,14 @@ def vibrate(scene: Scene, gamma: float, gammas: tuple[float, ...], root: Path) -
     work = root / scene.name
     params = vibrate_params(cfg, Point("bench", scene.seed, gamma, F))
     run = work / f"G{gamma:g}"
-    summary = stages.vibrate(params, work / "relax" / "relax.restart", run)
+    try:
+        summary = stages.vibrate(params, work / "relax" / "relax.restart", run)
+    except EngineError as err:  # the guards refused the run: recorded, not averaged
+        return {"rows": [], "cost": {**asdict(scene), "Gamma": gamma, "wall_s": math.nan,
+                                     "steps": 0, "timestep": params["timestep"],
+                                     "alternation": math.nan, "stagger": math.nan,
+                                     "flights": 0, "median_flight": math.nan,
+                                     "failed": str(err).splitlines()[0].split(": ", 1)[-1]}}
     s = read_series(run / "series.txt")
     h = series_to_lab(s, params)["com_y"] - s["y_plate"]
     radii = np.loadtxt(work / "pack.data", skiprows=11, ndmin=2)[:, 2] / 2
@@ -182,7 +190,8 @@ def vibrate(scene: Scene, gamma: float, gammas: tuple[float, ...], root: Path) -
             "steps": summary["steps"], "timestep": params["timestep"],
             "alternation": fl.alternation(found.duration / T),
             "stagger": fl.stagger(found.duration / T), "flights": len(found),
-            "median_flight": float(np.median(found.duration / T)) if len(found) else math.nan}
+            "median_flight": float(np.median(found.duration / T)) if len(found) else math.nan,
+            "failed": ""}
     return {"rows": rows, "cost": cost}
 
 
@@ -293,8 +302,8 @@ def figure(points: pd.DataFrame, name: str) -> None:
 def projection(costs: pd.DataFrame) -> dict[str, float]:
     """Projected wall time (s, 2 cores) of the full bench from the measured runs:
     seconds per step = a + b N, fitted to the runs (least squares)."""
-    per_step = costs["wall_s"] / costs["steps"]
-    b, a = np.polyfit(costs["N"], per_step, 1)
+    ran = costs[costs["steps"] > 0]
+    b, a = np.polyfit(ran["N"], ran["wall_s"] / ran["steps"], 1)
     total = 0.0
     for sc in scenes(smoke=False):
         steps = round((TRANSIENT + WINDOW) * T / timestep(sc))
@@ -360,6 +369,11 @@ def main() -> None:
               "seed 1, k_n = 1e7:", "", alt.round(3).to_markdown(), "",
               "Stagger (|mean of even − mean of odd flights|, periods): period 2 that keeps "
               "its parity, not jitter:", "", stag.round(3).to_markdown()]
+    failed = costs[costs["failed"] != ""]
+    if len(failed):
+        lines += ["", "Runs the guards refused (not averaged; the grid stops there):", ""]
+        lines += [f"- depth {r['depth']}, {r['walls']}, k_n {r['k_n']:.0e}, seed {r['seed']}, "
+                  f"Γ = {r['Gamma']:g}: {r['failed']}" for _, r in failed.iterrows()]
     lines += ["", f"Wall time: exact ball {exact_s:.0f} s; MD {md_s:.0f} s on 2 cores "
               f"({len(results)} runs, relaxations {sum(relax_s.values()):.0f} core-s). "
               f"Cost model {proj['per_step_s']:.3g} s/step + {proj['per_disk_step_s']:.3g} "
