@@ -18,12 +18,24 @@ from granwave.config import Point, load_config, relax_params, vibrate_params
 RESULTS = Path(__file__).resolve().parent / "results"
 
 
+#: The benchmarks' runs are short (a fraction of a period to 25 periods), too short for
+#: the transient detector's first-half search: runs of at least 4 periods skip a fixed 2
+#: (the first take-off from rest), shorter ones none, and any steady remainder is
+#: accepted, unless a bench says otherwise.
+BENCH_MIN_STEADY = 0.01
+
+
+def _bench_analysis(periods: float) -> dict[str, float]:
+    return {"transient": 2 if periods >= 4 else 0, "min_steady_periods": BENCH_MIN_STEADY}
+
+
 def scene_config(system: dict[str, Any], **top: Any) -> dict[str, Any]:
     """A validated config with one system ``bench`` and the paper's physics."""
     gammas = system["Gamma"]
     raw = {"systems": {"bench": system},
            "figures": {"system": "bench", "U_t_gammas": gammas[:1], "U_a_gammas": gammas[:1],
-                       "c_t_gammas": gammas[:1], "spacetime_gamma": gammas[0]}}
+                       "c_t_gammas": gammas[:1], "spacetime_gamma": gammas[0]},
+           "analysis": _bench_analysis(top.get("vibrate", {}).get("periods", 30))}
     raw.update(top)
     return load_config(raw)
 
