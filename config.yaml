@@ -15,12 +15,15 @@ systems:
     N: 800
     Gamma: [1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0]
     f: [10.0]
-  # the narrow-tube check: about 5 disks wide and 10 deep
+  # the narrow-tube check: about 5 disks wide and 10 deep, between frictional side walls
+  # as an experimental tube has them (bench/results/tube.md: periodic and walled piles
+  # leave the ball alike; the walled ones alternate less at Γ <= 2.8)
   tube:
     W: 1.0
     N: 50
     Gamma: [1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0]
     f: [10.0]
+    walls: frictional
 
 relax:
   steps: 500000        # 0.5 s of settling at dt = 1e-6 (the pile's rms speed stays below

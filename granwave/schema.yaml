@@ -245,7 +245,7 @@ properties:
       required: [W, N, Gamma, f]
       properties:
         W:
-          description: Plate width (cm), periodic in x.
+          description: Plate width (cm); periodic in x unless walls is frictional.
           type: number
           exclusiveMinimum: 0
         N:
