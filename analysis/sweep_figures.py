@@ -159,9 +159,10 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
         spacetime(ax_row[0], fields["s"], t, width, "surface s (cm)", 12)
         spacetime(ax_row[1], fields["Vx"], t, width, "V_x (cm/s)", 12)
         draw_spectrum(ax_row[2], fields, t, result)
+        decided = r.get("wave_deciding_field", "")
+        decided = decided if isinstance(decided, str) and decided else "no field"
         ax_row[0].set_title(f"Γ = {r['Gamma']:g}, f = {r['f']:g} Hz: {state} "
-                            f"(decided by {r.get('wave_deciding_field', '') or '—'}); "
-                            "surface s − its x-mean", fontsize=8)
+                            f"(decided by {decided}); surface s − its x-mean", fontsize=8)
     if not states:
         axes[0, 0].text(0.5, 0.5, f"no classified run\n{_why_undetermined(rows)}",
                         ha="center", va="center", transform=axes[0, 0].transAxes, fontsize=8)
