@@ -422,6 +422,16 @@ def _period_problems(cfg: dict[str, Any]) -> list[str]:
                 f"({MIN_CONTACTS_PER_PERIOD} x {contact:.3g} s): the plate would move during "
                 f"an impact; use f <= {1.0 / need:.4g} Hz"
             )
+    uneven = sorted({f for sysc in cfg["systems"].values() for f in sysc["f"]
+                     if round(1.0 / (f * dt)) % vib["dumps_per_period"]})
+    if uneven:
+        problems.append(
+            f"config key 'vibrate.dumps_per_period' = {vib['dumps_per_period']!r} does not "
+            f"divide the steps of a period at f = {uneven!r} Hz (timestep {dt:g} s: "
+            f"{[round(1.0 / (f * dt)) for f in uneven]} steps): the snapshots would drift "
+            "through the period, and the wave analysis folds them onto one; choose an f "
+            "whose period is a multiple of dumps_per_period steps"
+        )
     f_max = max(f for sysc in cfg["systems"].values() for f in sysc["f"])
     steps = round(1.0 / (f_max * dt))
     if vib["dumps_per_period"] > steps:

@@ -296,3 +296,15 @@ def test_yaml_non_finite_numbers_are_rejected(tmp_path, text):
     with pytest.raises(ConfigError, match=r"'systems.tiny.Gamma.0' = -?(nan|inf) is not a "
                                           r"finite number"):
         load_config(path)
+
+
+def test_snapshots_must_divide_the_period():
+    """At dt = 2e-6 s a 15 Hz period is 33333 steps: 40 snapshots per period would drift
+    through it (the phase profile's first run left f = 15 and 30 Hz undetermined)."""
+    raw = tiny_config(accuracy=0.02)
+    raw["systems"]["tiny"]["f"] = [10.0, 15.0]
+    with pytest.raises(ConfigError, match=r"does not divide the steps of a period at "
+                                          r"f = \[15.0\] Hz .*\[33333\] steps"):
+        load_config(raw)
+    raw["systems"]["tiny"]["f"] = [10.0, 12.5, 20.0]
+    load_config(raw)
