@@ -104,6 +104,7 @@ class Snapshots:
     bottom_vy: np.ndarray             # landing layer's mean v_y (cm/s) per frame
     acf: VelocityAutocorrelation      # v_x / v0
     acf_fluct: VelocityAutocorrelation  # (v_x − V_x of the disk's bin) / v0
+    mass: float                       # the pile's mass M (g), from the first snapshot
 
 
 def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any],
@@ -115,11 +116,13 @@ def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any],
     lag = int(round(opts["autocorrelation_periods"] * params["steps_per_period"]
                     / params["dump_every"]))
     acf, acf_fluct = VelocityAutocorrelation(lag), VelocityAutocorrelation(lag)
-    steps, rows, bottom = [], [], []
+    steps, rows, bottom, mass = [], [], [], float("nan")
     frames = (frame_to_lab(fr, params) for fr in iter_frames(run_dir / "dump.lammpstrj.gz"))
     for fr in itertools.takewhile(lambda f: f.step <= last_step, frames):  # one in memory
         fields = binned_fields(fr.x, fr.y, fr.vx, fr.vy, fr.mass, width, opts["bin_width"],
                                radius=fr.radius, surface_quantile=opts["surface_quantile"])
+        if not steps:
+            mass = float(fr.mass.sum())
         steps.append(fr.step)
         rows.append(fields)
         bottom.append(ev.bottom_layer_vy(fr.x, fr.y, fr.vy, fr.mass, width,
@@ -129,7 +132,7 @@ def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any],
         acf_fluct.add((fr.vx - fields["Vx"][b]) / v0)
     stacked = {name: np.array([r[name] for r in rows]).reshape(len(rows), n_bins)
                for name in (*FIELD_NAMES, "s")}
-    return Snapshots(np.array(steps, int), stacked, np.array(bottom), acf, acf_fluct)
+    return Snapshots(np.array(steps, int), stacked, np.array(bottom), acf, acf_fluct, mass)
 
 
 def _indicators(t: np.ndarray, u: np.ndarray, found: list[ev.Collision], snaps: Snapshots,
@@ -324,7 +327,7 @@ def analyse_run(run_dir: Path, opts: dict[str, Any], until_periods: float | None
         s = {k: v[s["step"] <= until_periods * spp] for k, v in s.items()}
     t, u = s["t"], s["U"] / params["peak_plate_speed"]
     snaps = _stream(run_dir, params, opts, s["step"][-1])
-    weight = _pile_weight(run_dir, params)
+    weight = snaps.mass * params["gravity"]  # M g (dyn)
     found = ev.collisions(t, s["p"], u, weight, gamma, period)
 
     steady = st.detect(_indicators(t, u, found, snaps, params), float(t[-1]), period,
@@ -367,12 +370,6 @@ def analyse_run(run_dir: Path, opts: dict[str, Any], until_periods: float | None
     }
     write_json(out_dir / "observables.json", obs)
     return obs
-
-
-def _pile_weight(run_dir: Path, params: dict[str, Any]) -> float:
-    """M g (dyn) from the first snapshot's masses."""
-    first = next(iter_frames(run_dir / "dump.lammpstrj.gz"))
-    return float(first.mass.sum()) * params["gravity"]
 
 
 #: Per-run scalars whose mean and spread over seeds the ensemble table reports.
