@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from decks import pack as packing
-from decks.engine import EngineError, mark_incomplete, run_engine
+from decks.engine import EngineError, EngineInterrupted, mark_incomplete, run_engine
 from decks.render import render
 from granwave.config import mean_disk_area
 from granwave.formats import SERIES_COLUMNS, iter_tables, write_dump_frame
@@ -213,20 +213,14 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     run = run_engine(deck, log, params["N"], [series_part, dump_part, final_part],
                      params["engine"]["mpi_ranks"], engine, keep=resume is not None,
                      resumable=bool(params.get("checkpoint_every")))
-    series = np.loadtxt(series_part, comments="#", ndmin=2)
+    parts = {"series": series_part, "dump": dump_part, "final": final_part}
     try:
-        check_series(series, params, log)
-    except EngineError:
-        mark_incomplete([series_part, dump_part, final_part])
-        raise
-    if engine == "lammps":
-        dump_part.replace(dump_file)
-    else:
-        _gzip(dump_part, dump_file)
-    series_part.replace(series_file)
-    final_part.replace(workdir / "final.restart")
-    for done in workdir.glob("checkpoint.*"):  # the restarts and their checkpoint.json
-        done.unlink()
+        series = _publish(parts, workdir, params, log, engine)
+    except KeyboardInterrupt:  # Ctrl-C after the engine ended, before the summary
+        mark_incomplete([series_file, dump_file, workdir / "final.restart", *parts.values()])
+        raise EngineInterrupted(f"vibrate run in {workdir} interrupted (Ctrl-C while its "
+                                f"outputs were being finished): not a failure; run the "
+                                f"workflow again to redo it\n  engine log: {log}") from None
     products = [series_file, dump_file]
     summary = {
         "system": params["system"], "seed": params["seed"],
@@ -244,3 +238,27 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     }
     write_json(workdir / "summary.json", summary)
     return summary
+
+
+def _publish(parts: dict[str, Path], workdir: Path, params: dict[str, Any], log: Path,
+             engine: str) -> np.ndarray:
+    """Check a finished run's series and give its partial outputs their final names.
+
+    Returns the series table. A series that fails the checks (NaN, lost disks, a plate
+    overlap past the guard) raises ``EngineError`` and leaves the parts ``*.incomplete``.
+    """
+    series = np.loadtxt(parts["series"], comments="#", ndmin=2)
+    try:
+        check_series(series, params, log)
+    except EngineError:
+        mark_incomplete(list(parts.values()))
+        raise
+    if engine == "lammps":
+        parts["dump"].replace(workdir / "dump.lammpstrj.gz")
+    else:
+        _gzip(parts["dump"], workdir / "dump.lammpstrj.gz")
+    parts["series"].replace(workdir / "series.txt")
+    parts["final"].replace(workdir / "final.restart")
+    for done in workdir.glob("checkpoint.*"):  # the restarts and their checkpoint.json
+        done.unlink()
+    return series

@@ -103,3 +103,21 @@ def test_killed_run_resumes_from_its_last_checkpoint(relaxed, tmp_path):
     assert s["U"][end:].mean() == pytest.approx(r["U"][end:].mean(), rel=0.3)
     with gzip.open(run / "dump.lammpstrj.gz", "rt") as fh:
         assert fh.read().count("ITEM: TIMESTEP") == len(frames)
+
+
+def test_ctrl_c_after_the_engine_leaves_nothing_looking_complete(relaxed, tmp_path,
+                                                                 monkeypatch):
+    """A Ctrl-C in the moment between the engine's end and the summary is an interruption."""
+    cfg = load_config(tiny_config(vibrate={"periods": 1.0}))
+    params = vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0))
+
+    def ctrl_c(*_args):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(stages, "check_series", ctrl_c)
+    with pytest.raises(stages.EngineInterrupted, match="interrupted") as caught:
+        stages.vibrate(params, relaxed, tmp_path)
+    assert "engine log: " in str(caught.value)
+    for name in ("series.txt", "dump.lammpstrj.gz", "final.restart", "summary.json"):
+        assert not (tmp_path / name).exists(), name
+    assert (tmp_path / "series.part.incomplete").exists()

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import base64
 import hashlib
+import json
 import os
 import signal
 import subprocess
@@ -47,6 +48,20 @@ def _incomplete(work) -> set[str]:
     return {base64.b64decode(p.name).decode() for p in marks.iterdir()} if marks.exists() else set()
 
 
+def _early(series_part) -> bool:
+    """Whether the engine writing ``series_part`` is still in the first half of its run.
+
+    The series is flushed every row, so its length is the engine's progress: a Ctrl-C sent
+    now reaches the engine mid-run, not the job's last milliseconds of renaming.
+    """
+    try:
+        params = json.loads((series_part.parent / "params.json").read_text())
+        rows = sum(1 for ln in series_part.read_text().splitlines() if ln and ln[0] != "#")
+    except (OSError, ValueError):
+        return False
+    return rows * params["series_every"] < params["steps"] / 2
+
+
 def test_ctrl_c_then_plain_rerun_continues(tmp_path):
     work = tmp_path
     (work / "config.yaml").write_text(yaml.safe_dump(CONFIG))
@@ -62,7 +77,7 @@ def test_ctrl_c_then_plain_rerun_continues(tmp_path):
         done = [p for p in runs.glob("G*/summary.json")
                 if str(p.relative_to(work)) not in marked]  # snakemake has recorded it
         running = [p for p in runs.glob("G*/series.part")
-                   if not (p.parent / "summary.json").exists()]
+                   if not (p.parent / "summary.json").exists() and _early(p)]
         if done and running:
             break
         time.sleep(0.02)
