@@ -7,8 +7,8 @@ import warnings
 from pathlib import Path
 
 from granwave.config import (
-    cores_warning, find_point, layered_config, load_config, points, previous_point,
-    relax_params, runtime_minutes, vibrate_params,
+    cores_warning, find_point, job_priority, layered_config, load_config, points,
+    previous_point, relax_params, runtime_minutes, vibrate_params,
 )
 from decks import stages
 from analysis import figures, pipeline
@@ -75,6 +75,20 @@ def vibrate_minutes(w):
     return runtime_minutes(CFG, pt.system, vibrate_params(CFG, pt)["steps"])
 
 
+# longest engine jobs first; a run's analysis right after it; a pile before its points
+def point_priority(pt):
+    return job_priority(CFG, pt.system, vibrate_params(CFG, pt)["steps"])
+
+
+def vibrate_priority(w):
+    return point_priority(point_of(w))
+
+
+def pile_priority(w):
+    return 1 + max(point_priority(pt) for pt in POINTS
+                   if pt.system == w.system and pt.seed == int(w.seed))
+
+
 report: "report/workflow.rst"
 
 
@@ -96,6 +110,7 @@ rule pack:
         "results/{system}/seed{seed}/pack.log",
     params:
         p=lambda w: relax_params(CFG, w.system, int(w.seed)),
+    priority: pile_priority
     run:
         logged(log[0], stages.pack, params.p, Path(output.data), Path(output.meta))
 
@@ -111,6 +126,7 @@ rule relax:
     params:
         p=lambda w: relax_params(CFG, w.system, int(w.seed)),
     threads: CFG["engine"]["mpi_ranks"]
+    priority: pile_priority
     resources:
         runtime=relax_minutes,
         **ENGINE_RESOURCES,
@@ -132,6 +148,7 @@ rule vibrate:
     params:
         p=lambda w: vibrate_params(CFG, point_of(w)),
     threads: CFG["engine"]["mpi_ranks"]
+    priority: vibrate_priority
     resources:
         runtime=vibrate_minutes,
         **ENGINE_RESOURCES,
@@ -148,6 +165,7 @@ rule analyse:
         f"{RUN}/analyse.log",
     params:
         opts=CFG["analysis"],
+    priority: vibrate_priority
     run:
         logged(log[0], pipeline.analyse_run, Path(output[0]).parent, params.opts)
 

@@ -22,7 +22,9 @@ from analysis.wave_figures import draw_spectrum, spacetime  # noqa: E402
 from granwave import physics  # noqa: E402
 
 STATE_MARKERS = {"none": ("o", "0.6"), "f/2": ("s", "tab:red"), "f/4": ("D", "tab:blue"),
-                 "other": ("^", "tab:green"), "undetermined": ("x", "k")}
+                 "other": ("^", "tab:green"), "static": ("v", "tab:brown"),
+                 "undetermined": ("x", "k")}
+STATE_LABELS = {"other": "other (unlocked line)", "static": "static pattern (no wave)"}
 BRANCH_STYLE = {"independent": ("o", "-"), "up": ("^", "--"), "down": ("v", ":")}
 
 
@@ -32,6 +34,22 @@ def _why_undetermined(rows: pd.DataFrame) -> str:
         return ""
     reasons = sorted({str(r) for r in rows["wave_reason"].dropna() if str(r)})
     return "; ".join(reasons[:3])
+
+
+def shown_state(rows: pd.DataFrame) -> pd.Series:
+    """The state a figure draws: "other" with detail "static" (a frozen surface, e.g. an
+    unfluidised pile, no wave) apart from "other" proper (a line locked to neither band)."""
+    state = rows["wave_state"].astype(str)
+    if "wave_detail" in rows:
+        state = state.mask((state == "other") & (rows["wave_detail"] == "static"), "static")
+    return state
+
+
+def _mark(ax: plt.Axes, x: pd.Series, y: pd.Series, state: str, **kw: Any) -> None:
+    """Open markers of ``state`` (a line marker such as ``x`` drawn in its colour)."""
+    marker, colour = STATE_MARKERS[state]
+    paint = {"c": colour} if marker in "x+|_" else {"facecolors": "none", "edgecolors": colour}
+    ax.scatter(x, y, marker=marker, label=STATE_LABELS.get(state, state), **paint, **kw)
 
 
 def _system(table: pd.DataFrame, name: str) -> pd.DataFrame:
@@ -48,13 +66,13 @@ def fig_phase(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.F
     amp = rows.get("wave_amplitude", pd.Series(np.nan, index=rows.index))
     vmax = float(np.nanmax(amp)) if np.isfinite(amp).any() else 1.0
     sc = None
-    for state, (marker, colour) in STATE_MARKERS.items():
-        sel = rows[rows["wave_state"] == state]
+    shown = shown_state(rows)
+    for state, (marker, _) in STATE_MARKERS.items():
+        sel = rows[shown == state]
         if len(sel):
-            ax.scatter(sel["Gamma"], sel["f"], marker=marker, s=90, facecolors="none",
-                       edgecolors=colour, linewidths=1.6, label=state)
+            _mark(ax, sel["Gamma"], sel["f"], state, s=90, linewidths=1.6)
             a = amp.loc[sel.index]
-            ok = np.isfinite(a)
+            ok = np.isfinite(a) & (state != "undetermined")
             if ok.any():
                 sc = ax.scatter(sel["Gamma"][ok], sel["f"][ok], c=a[ok], cmap="viridis",
                                 vmin=0, vmax=vmax, s=28, marker=marker, zorder=3)
@@ -70,7 +88,8 @@ def fig_phase(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.F
     ax.set_ylabel("f (Hz)")
     ax.set_title(f"Wave state (marker), amplitude (colour) and τ/T (numbers), "
                  f"system '{opts['system']}'", fontsize=10)
-    ax.legend(frameon=False, ncol=5, loc="upper center", bbox_to_anchor=(0.5, -0.13))
+    ax.legend(frameon=False, ncol=3, loc="upper center", bbox_to_anchor=(0.5, -0.11),
+              fontsize=8)
     return fig
 
 

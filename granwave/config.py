@@ -702,6 +702,13 @@ def runtime_minutes(cfg: dict[str, Any], system: str, steps: int) -> int:
     return max(res["min_runtime_minutes"], math.ceil(res["runtime_factor"] * seconds / 60))
 
 
+def job_priority(cfg: dict[str, Any], system: str, steps: int) -> int:
+    """Scheduling priority of an engine job of ``steps`` steps of ``system``: its cost in
+    millions of particle-steps. Longest jobs first: on a few cores, a long job started
+    last would set the wall time alone."""
+    return int(cfg["systems"][system]["N"] * steps // 1_000_000)
+
+
 def find_point(cfg: dict[str, Any], system: str, seed: int, key: str) -> Point:
     """The :class:`Point` whose directory name is ``key``."""
     for pt in points(cfg):

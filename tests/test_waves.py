@@ -3,6 +3,8 @@ amplitude and wavelength, and the onset fit on synthetic amplitude curves."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -288,3 +290,27 @@ def test_f2_and_f4_together_name_the_weaker_as_secondary():
     c = classify(fields, t, W, 0.05)
     assert (c.state, c.secondary) == ("f/2", "f/4")
     assert classify(*_fields(_f2, 108), W, 0.05).secondary == ""
+
+
+def test_phase_diagram_draws_a_frozen_surface_apart_from_other_and_marks_undetermined():
+    """The figure's state: "other"/"static" is a static pattern (no wave), "other"/
+    "unlocked" stays other; undetermined points get a visible marker."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    from analysis.sweep_figures import fig_phase, shown_state
+
+    rows = pd.DataFrame({
+        "system": "wide", "branch": "independent", "f": 10.0, "Gamma": [1.5, 2.0, 3.0, 4.0],
+        "wave_state": ["other", "other", "f/2", "undetermined"],
+        "wave_detail": ["static", "unlocked", "", ""],
+        "wave_amplitude": [0.1, 0.3, 1.0, np.nan], "tau_over_T": 0.2,
+        "tau_lower_bound_over_T": np.nan})
+    assert list(shown_state(rows)) == ["static", "other", "f/2", "undetermined"]
+    fig = fig_phase(Path("."), {"system": "wide"}, rows)
+    labels = fig.axes[0].get_legend_handles_labels()[1]
+    assert {"static pattern (no wave)", "other (unlocked line)", "f/2",
+            "undetermined"} <= set(labels)
+    drawn = [c for c in fig.axes[0].collections if c.get_label() == "undetermined"]
+    assert drawn and drawn[0].get_facecolor().size  # a line marker drawn in its colour
+    plt.close(fig)

@@ -13,7 +13,14 @@ import pytest
 import yaml
 
 from analysis.figures import FIGURES
-from granwave.config import find_point, load_config, points, runtime_minutes, vibrate_params
+from granwave.config import (
+    find_point,
+    job_priority,
+    load_config,
+    points,
+    runtime_minutes,
+    vibrate_params,
+)
 from tests.conftest import ROOT
 
 #: Figures of the wave state, which the quick profile's 10 periods cannot determine.
@@ -158,22 +165,30 @@ def test_slurm_profile_gives_every_engine_job_its_resources(tmp_path):
     cfg = load_config(ROOT / "config.yaml")
     jobs = re.findall(r"^rule (\w+):\n(.*?)(?=^rule |\Z)", proc.stdout, re.M | re.S)
     seen = {"relax": 0, "vibrate": 0}
+    priority: dict[tuple[str, str], list[int]] = {}
     for rule, body in jobs:
         if rule not in seen:
             continue
         seen[rule] += 1
         wild = dict(re.findall(r"(\w+)=([^,\s]+)", re.search(r"wildcards: (.*)", body)[1]))
         res = dict(re.findall(r"(\w+)=([^,\s]+)", re.search(r"resources: (.*)", body)[1]))
+        rank = int(re.search(r"priority: (\d+)", body)[1])
         if rule == "vibrate":
             pt = find_point(cfg, wild["system"], int(wild["seed"]), wild["point"])
             steps = vibrate_params(cfg, pt)["steps"]
+            assert rank == job_priority(cfg, pt.system, steps)  # longest first
+            priority.setdefault((rule, pt.system), []).append(rank)
         else:
             steps = cfg["relax"]["steps"]
+            priority.setdefault((rule, wild["system"]), []).append(rank)
         assert int(res["runtime"]) == runtime_minutes(cfg, wild["system"], steps)
         assert res["mem_mb"] == str(cfg["resources"]["mem_mb"])
         assert res["cpus_per_task"] == str(cfg["engine"]["mpi_ranks"])
         assert res["slurm_partition"] == "your_partition"
     assert seen == {"relax": 2, "vibrate": len(points(cfg))}
+    # a pile is relaxed before any point of any system with cheaper points
+    assert min(priority["relax", "main"]) > max(priority["vibrate", "main"])
+    assert min(priority["vibrate", "main"]) > max(priority["relax", "tube"])
     # the main points need more than the minimum: 800 disks × 6e6 steps × 8e-8 s × 3
     assert runtime_minutes(cfg, "main", 6_000_000) == 20
 
