@@ -5,7 +5,15 @@ Onset: :func:`analysis.onset.fit_onset` on the surface pattern's amplitude in a 
 (f/2: ``wave_amplitude_half``, f/4: ``wave_amplitude_quarter``, with their spreads over
 4-period blocks) against Γ, every run (and seed) a point. The supercritical law holds near
 onset only, so the fit takes the Γ up to the one where that band's mean amplitude peaks
-(beyond it the pattern saturates or gives way to the next state).
+(beyond it the pattern saturates or gives way to the next state). Runs in the other wave
+state are left out unless they name this band as their secondary: a strong f/2 pattern
+leaks power into the f/4 band, whose amplitude would then grow from the f/2 onset on (on
+the phase profile's first run this placed the f/4 "onset" at f = 10 Hz at Γ = 1.9,
+where every run was f/2). The fit needs a run in the band's state and goes up to the
+amplitude peak among those. Beside it, the state boundary as the Γ grid brackets it:
+the lowest Γ where most runs show the band (as state or secondary), the sampled Γ below
+it, and their midpoint (±half the gap): model-free, and the only measure of an f/2 → f/4
+change, which is no onset from a flat layer.
 """
 
 from __future__ import annotations
@@ -20,27 +28,68 @@ BANDS = {"f/2": ("wave_amplitude_half", "wave_amplitude_half_spread"),
          "f/4": ("wave_amplitude_quarter", "wave_amplitude_quarter_spread")}
 #: Columns of the onset table.
 ONSET_COLUMNS = ("system", "branch", "f", "band", "gamma_c", "gamma_c_err", "bracketed",
-                 "points", "gamma_max", "slope", "background", "reason")
+                 "points", "gamma_max", "slope", "background", "state_from", "state_above",
+                 "state_gamma", "reason")
 
 
 def _branch(table: pd.DataFrame) -> pd.DataFrame:
     return table if "branch" in table else table.assign(branch="independent")
 
 
+def _band_runs(runs: pd.DataFrame, band: str) -> pd.DataFrame:
+    """The runs whose ``band`` amplitude measures that band's pattern: all but those in
+    the other wave state without ``band`` as their secondary."""
+    if "wave_state" not in runs:
+        return runs
+    other = next(b for b in BANDS if b != band)
+    secondary = runs["wave_secondary"] if "wave_secondary" in runs else ""
+    return runs[(runs["wave_state"] != other) | (secondary == band)]
+
+
+def _shows(runs: pd.DataFrame, band: str) -> pd.Series:
+    """Per run: in the ``band`` state, or naming it as the secondary."""
+    if "wave_state" not in runs:
+        return pd.Series(False, index=runs.index)
+    secondary = runs["wave_secondary"] if "wave_secondary" in runs else ""
+    return (runs["wave_state"] == band) | (secondary == band)
+
+
+def state_bracket(runs: pd.DataFrame, band: str) -> tuple[float, float, float]:
+    """(lowest Γ where most runs show ``band``, the largest sampled Γ below it, their
+    midpoint): the state boundary as the grid places it, NaN where it does not."""
+    shown = _shows(runs, band).groupby(runs["Gamma"]).mean()
+    inside = shown.index[shown > 0.5]
+    if not len(inside):
+        return np.nan, np.nan, np.nan
+    first = float(inside.min())
+    below = shown.index[shown.index < first]
+    if not len(below):
+        return first, np.nan, np.nan
+    return first, float(below.max()), 0.5 * (first + float(below.max()))
+
+
 def onsets(table: pd.DataFrame) -> pd.DataFrame:
     """One row per (system, branch, f, band): the fitted Γ_c ± its bootstrap error, or NaN
-    with the reason where the sweep cannot place it."""
+    with the reason where the sweep cannot place it; and the state boundary as the Γ grid
+    brackets it (:func:`state_bracket`)."""
     rows = []
-    for (system, branch, f), g in _branch(table).groupby(["system", "branch", "f"]):
+    for (system, branch, f), runs in _branch(table).groupby(["system", "branch", "f"]):
         for band, (col, err) in BANDS.items():
+            first, below, mid = state_bracket(runs, band)
             row = {"system": system, "branch": branch, "f": f, "band": band,
                    "gamma_c": np.nan, "gamma_c_err": np.nan, "bracketed": False,
                    "points": 0, "gamma_max": np.nan, "slope": np.nan,
-                   "background": np.nan, "reason": ""}
+                   "background": np.nan, "state_from": first, "state_above": below,
+                   "state_gamma": mid, "reason": ""}
+            g = _band_runs(runs, band)
             if col not in g or not np.isfinite(g[col]).any():
                 rows.append({**row, "reason": "no wave amplitudes (runs undetermined)"})
                 continue
-            peak = g.groupby("Gamma")[col].mean().idxmax()
+            shows = _shows(g, band)
+            if not shows.any():
+                rows.append({**row, "reason": f"no run in the {band} state"})
+                continue
+            peak = g[shows].groupby("Gamma")[col].mean().idxmax()
             row["gamma_max"] = float(peak)
             try:
                 fit = fit_onset(g["Gamma"], g[col], g[err], gamma_max=peak)

@@ -55,10 +55,13 @@ too). Else "other"/"static" if the static order reaches :data:`STATIC_SIGNIFICAN
 frozen or slowly wandering pattern); else "none". The run's state is that of the field
 with the strongest f/2 or f/4 line (the deciding field); without one, "other" if a field
 says so, else "none"; ``secondary`` names the other locked band where some field's order
-there also reaches the threshold (f/2 and f/4 together). A run whose ``amplitude_field``
-pattern (the surface, cm) in the decided band is below ``min_amplitude`` is "none": a
-frozen roughness of the grain scale is not a pattern. The result lists each field's orders
-and state, so that a second field's agreement can be checked.
+there also reaches the threshold (f/2 and f/4 together). An "other" run whose
+``amplitude_field`` pattern (the surface, cm) is below ``min_amplitude`` is "none": a
+frozen roughness of the grain scale is not a pattern. A locked f/2 or f/4 line needs no
+such floor: noise never reaches the order threshold there, and at high f (plate
+amplitude A < a grain) a V_x wave visible in its space-time image moves the surface by
+less than half a radius (phase profile, f = 31.25 Hz, Γ = 2: 0.04 cm). The result lists
+each field's orders and state, so that a second field's agreement can be checked.
 
 Amplitude and wavelength
 ------------------------
@@ -485,8 +488,8 @@ def classify(
     width
         Box width W (cm), for λ.
     min_amplitude
-        Smallest amplitude (cm) of ``amplitude_field``'s pattern in the decided band
-        called a wave.
+        Smallest amplitude (cm) of ``amplitude_field``'s pattern called "other" (a static
+        or unlocked pattern); a locked f/2 or f/4 line is a wave at any amplitude.
     """
     names = [n for n in WAVE_FIELDS if n in fields]
     if amplitude_field not in names:
@@ -518,7 +521,7 @@ def classify(
         band = max(("f/2", "f/4"), key=lambda b: amp[b].amplitude)
     main = amp[band] if band in amp else pattern_amplitude(
         fields[amplitude_field], t_over_T, band, line_eps)
-    if state != "none" and main.amplitude < min_amplitude:
+    if state == "other" and main.amplitude < min_amplitude:  # grain-scale roughness
         state, detail = "none", ""
     spectrum = spectra[deciding if deciding else amplitude_field]
     other_band = {"f/2": "quarter", "f/4": "half"}.get(state)

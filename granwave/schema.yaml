@@ -348,8 +348,9 @@ properties:
         default: all
       wave_min_amplitude:
         description: >
-          Smallest crest amplitude (cm) of the surface pattern in the decided band
-          (analysis.waves.classify) called a wave: half a mean radius.
+          Smallest crest amplitude (cm) of a static or unlocked surface pattern
+          (analysis.waves.classify) called "other", not "none": half a mean radius. A
+          locked f/2 or f/4 line is a wave at any amplitude.
         type: number
         minimum: 0
         default: 0.05

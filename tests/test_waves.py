@@ -182,6 +182,14 @@ def test_frozen_pattern_is_other_static_and_grain_scale_roughness_is_none():
     assert rough.state == "none"
 
 
+def test_locked_wave_below_the_roughness_floor_is_still_a_wave():
+    """A V_x f/2 wave that moves the surface by 0.02 cm (< wave_min_amplitude): f/2, with
+    its small amplitude reported (the phase profile's f = 31.25 Hz, Γ = 2)."""
+    c = classify(*_fields(_f2, 28, amp=0.02), W, 0.05)
+    assert (c.state, c.deciding_field) == ("f/2", "Vx")
+    assert c.amplitude.amplitude < 0.05
+
+
 def test_noise_orders_stay_below_the_threshold_over_trials():
     # the worst noise model of the validation: fresh each period, frozen within it
     rng = np.random.default_rng(11)
@@ -238,6 +246,33 @@ def test_onset_without_spreads_uses_residual_bootstrap():
 def test_onset_below_the_sampled_range_is_not_bracketed():
     gamma, amp, spread = _curve(1.0, 5)
     assert not fit_onset(gamma, amp, spread, replicates=50).bracketed
+
+
+def test_f4_onset_ignores_the_f2_runs_whose_pattern_leaks_into_the_f4_band():
+    """An f/2 region (Γ 2–4) whose quarter-band amplitude grows with the f/2 pattern, then
+    f/4 from Γ_c = 4.6: the f/4 onset is fitted on the f/4 runs and those below them."""
+    import pandas as pd
+
+    from analysis.sweep import onsets
+
+    gamma, quarter, spread = _curve(4.6, 2)
+    state = np.where(gamma < 2.25, "none", np.where(gamma < 4.6, "f/2", "f/4"))
+    leak = np.where(state == "f/2", 0.3 * (gamma - 2.0), 0.0)  # grows from the f/2 onset
+    table = pd.DataFrame({
+        "system": "s", "branch": "independent", "f": 10.0, "Gamma": gamma,
+        "wave_state": state, "wave_secondary": "",
+        "wave_amplitude_quarter": np.hypot(quarter, leak),
+        "wave_amplitude_quarter_spread": spread,
+        "wave_amplitude_half": 0.1, "wave_amplitude_half_spread": 0.02})
+    fit = onsets(table).set_index("band").loc["f/4"]
+    assert abs(fit["gamma_c"] - 4.6) < max(3 * fit["gamma_c_err"], 0.3), fit.to_dict()
+    # the grid's bracket of the state boundary: f/4 from Γ = 5, not at 4.5
+    assert (fit["state_from"], fit["state_above"], fit["state_gamma"]) == (5.0, 4.5, 4.75)
+    # were the f/2 runs counted, the leak would pull the onset down into their region
+    table["wave_state"] = np.where(state == "none", "none", "f/4")
+    assert onsets(table).set_index("band").loc["f/4", "gamma_c"] < 4.0
+    table["wave_state"] = "none"
+    assert "no run in the f/4 state" in onsets(table).set_index("band").loc["f/4", "reason"]
 
 
 def test_onset_needs_points_at_three_gammas():
