@@ -36,7 +36,7 @@ def _branch(table: pd.DataFrame) -> pd.DataFrame:
     return table if "branch" in table else table.assign(branch="independent")
 
 
-def _band_runs(runs: pd.DataFrame, band: str) -> pd.DataFrame:
+def band_runs(runs: pd.DataFrame, band: str) -> pd.DataFrame:
     """The runs whose ``band`` amplitude measures that band's pattern: all but those in
     the other wave state without ``band`` as their secondary."""
     if "wave_state" not in runs:
@@ -81,7 +81,7 @@ def onsets(table: pd.DataFrame) -> pd.DataFrame:
                    "points": 0, "gamma_max": np.nan, "slope": np.nan,
                    "background": np.nan, "state_from": first, "state_above": below,
                    "state_gamma": mid, "reason": ""}
-            g = _band_runs(runs, band)
+            g = band_runs(runs, band)
             if col not in g or not np.isfinite(g[col]).any():
                 rows.append({**row, "reason": "no wave amplitudes (runs undetermined)"})
                 continue
@@ -96,11 +96,14 @@ def onsets(table: pd.DataFrame) -> pd.DataFrame:
             except ValueError as exc:
                 rows.append({**row, "reason": str(exc)})
                 continue
+            reason = "" if fit.bracketed else "onset at the edge of the sampled Γ: a bound"
+            if np.isfinite(below) and fit.gamma_c + 2 * fit.gamma_c_err < below:
+                reason = (f"fitted Γ_c below Γ = {below:g}, where no run is {band} yet: "
+                          "a growing background, not this state's onset")
             rows.append({**row, "gamma_c": fit.gamma_c, "gamma_c_err": fit.gamma_c_err,
-                         "bracketed": fit.bracketed, "points": fit.points,
+                         "bracketed": fit.bracketed and not reason, "points": fit.points,
                          "slope": fit.slope, "background": fit.background,
-                         "reason": "" if fit.bracketed else "onset at the edge of the "
-                                                            "sampled Γ: a bound"})
+                         "reason": reason})
     return pd.DataFrame(rows, columns=list(ONSET_COLUMNS))
 
 

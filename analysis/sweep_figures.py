@@ -17,7 +17,7 @@ import pandas as pd  # noqa: E402
 
 from analysis import flight as fl  # noqa: E402
 from analysis import waves  # noqa: E402
-from analysis.sweep import BANDS, dispersion, onsets  # noqa: E402
+from analysis.sweep import BANDS, band_runs, dispersion, onsets  # noqa: E402
 from analysis.wave_figures import draw_spectrum, spacetime  # noqa: E402
 from granwave import physics  # noqa: E402
 
@@ -95,7 +95,9 @@ def fig_phase(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.F
 
 def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
     """The surface pattern's f/2 and f/4 amplitudes against Γ, one panel per band, a curve
-    per f and branch (up/down: a continuation sweep), with the fitted onsets Γ_c ± error."""
+    per f and branch (up/down: a continuation sweep), with the fitted onsets Γ_c ± error
+    and the grid's state boundaries; runs in the other wave state are left out (as in the
+    fit)."""
     rows = _system(table, opts["system"])
     fits = onsets(rows)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
@@ -105,15 +107,20 @@ def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> p
         if col not in rows:
             continue
         for (f, branch), g in rows.groupby(["f", "branch"]):
-            m = g.groupby("Gamma")[[col, err]].mean().reset_index()
+            # as fitted: not the runs in the other wave state, whose pattern leaks here
+            m = band_runs(g, band).groupby("Gamma")[[col, err]].mean().reset_index()
             marker, ls = BRANCH_STYLE.get(branch, ("o", "-"))
             fit = fits[(fits["f"] == f) & (fits["branch"] == branch) & (fits["band"] == band)]
             label = f"f = {f:g} Hz" + ("" if branch == "independent" else f", {branch}")
-            if len(fit) and np.isfinite(fit["gamma_c"].iloc[0]):
+            if len(fit) and np.isfinite(fit["gamma_c"].iloc[0]) \
+                    and "not this state's onset" not in fit["reason"].iloc[0]:
                 gc, ge = fit["gamma_c"].iloc[0], fit["gamma_c_err"].iloc[0]
                 label += f": Γ_c = {gc:.2f} ± {ge:.2f}" + ("" if fit["bracketed"].iloc[0]
                                                             else " (bound)")
                 ax.axvline(gc, color=colours[f], ls=ls, lw=0.7)
+            if len(fit) and np.isfinite(fit["state_gamma"].iloc[0]):
+                half = (fit["state_from"].iloc[0] - fit["state_above"].iloc[0]) / 2
+                label += f"; state from {fit['state_gamma'].iloc[0]:.2f} ± {half:.2f}"
             ax.errorbar(m["Gamma"], m[col], m[err], marker=marker, ls=ls, capsize=2, ms=4,
                         color=colours[f], label=label)
         if not np.isfinite(rows[col]).any():

@@ -273,6 +273,11 @@ def test_f4_onset_ignores_the_f2_runs_whose_pattern_leaks_into_the_f4_band():
     assert onsets(table).set_index("band").loc["f/4", "gamma_c"] < 4.0
     table["wave_state"] = "none"
     assert "no run in the f/4 state" in onsets(table).set_index("band").loc["f/4", "reason"]
+    # f/4 only at the top, the band's amplitude growing from far below: no onset claimed
+    table["wave_state"] = np.where(gamma >= 6.5, "f/4", "none")
+    table["wave_amplitude_quarter"] = 0.05 + 0.1 * (gamma - 2.0)
+    late = onsets(table).set_index("band").loc["f/4"]
+    assert "not this state's onset" in late["reason"] and not late["bracketed"]
 
 
 def test_onset_needs_points_at_three_gammas():
