@@ -26,6 +26,10 @@ from analysis.onset import fit_onset
 #: Band → (amplitude column, spread column) of the aggregate table.
 BANDS = {"f/2": ("wave_amplitude_half", "wave_amplitude_half_spread"),
          "f/4": ("wave_amplitude_quarter", "wave_amplitude_quarter_spread")}
+#: The lowest box mode n whose λ = W/n the dispersion relation trusts: W/(n ± ½) is then
+#: within ±20 %; n = 1, 2 are the box's longest modes (e.g. the kinks of a period-doubled
+#: layer), whose λ the box sets.
+MIN_RESOLVED_MODE = 3
 #: Columns of the onset table.
 ONSET_COLUMNS = ("system", "branch", "f", "band", "gamma_c", "gamma_c_err", "bracketed",
                  "points", "gamma_max", "slope", "background", "state_from", "state_above",
@@ -109,12 +113,13 @@ def onsets(table: pd.DataFrame) -> pd.DataFrame:
 
 def dispersion(table: pd.DataFrame, gravity: float) -> pd.DataFrame:
     """λ / H against the dimensionless frequency f √(H/g) of every run in a wave state
-    (f/2 or f/4), H the layer depth (the relaxed pile's mean surface), with λ's range."""
+    (f/2 or f/4), H the layer depth (the relaxed pile's mean surface), with λ's range and
+    whether the box resolves it (``resolved``: n ≥ :data:`MIN_RESOLVED_MODE`)."""
     t = _branch(table)
     if "wave_wavelength" not in t:
         return pd.DataFrame(columns=["system", "branch", "seed", "f", "Gamma", "wave_state",
                                      "H", "f_H", "lambda_over_H", "lambda_min_over_H",
-                                     "lambda_max_over_H"])
+                                     "lambda_max_over_H", "n", "resolved"])
     w = t[t["wave_state"].isin(["f/2", "f/4"])].copy()
     w["H"] = w["layer_depth"]
     w["f_H"] = w["f"] * np.sqrt(w["H"] / gravity)
@@ -122,5 +127,7 @@ def dispersion(table: pd.DataFrame, gravity: float) -> pd.DataFrame:
                      ("lambda_min_over_H", "wave_wavelength_min"),
                      ("lambda_max_over_H", "wave_wavelength_max")):
         w[out] = w[col] / w["H"]
+    w["n"] = w["wave_n"] if "wave_n" in w else np.nan
+    w["resolved"] = w["n"] >= MIN_RESOLVED_MODE
     return w[["system", "branch", "seed", "f", "Gamma", "wave_state", "H", "f_H",
-              "lambda_over_H", "lambda_min_over_H", "lambda_max_over_H"]]
+              "lambda_over_H", "lambda_min_over_H", "lambda_max_over_H", "n", "resolved"]]

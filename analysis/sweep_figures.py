@@ -135,25 +135,31 @@ def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> p
 
 def fig_dispersion(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
     """λ / H against f √(H/g) for every run in a wave state (bars: the box's λ range
-    W/(n ± ½)); H the relaxed pile's mean surface."""
+    W/(n ± ½)); H the relaxed pile's mean surface. Patterns in the box's two longest modes
+    are drawn open: their λ is the box's, not the dispersion relation's."""
     rows = _system(table, opts["system"])
     g = float(rows["gravity"].iloc[0]) if "gravity" in rows and len(rows) else 981.0
     d = dispersion(rows, g)
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for state, (marker, colour) in STATE_MARKERS.items():
-        sel = d[d["wave_state"] == state]
-        if len(sel):
+        for resolved in (True, False):
+            sel = d[(d["wave_state"] == state) & (d["resolved"] == resolved)]
+            if not len(sel):
+                continue
             ax.errorbar(sel["f_H"], sel["lambda_over_H"],
                         [sel["lambda_over_H"] - sel["lambda_min_over_H"],
                          sel["lambda_max_over_H"] - sel["lambda_over_H"]],
-                        fmt=marker, color=colour, capsize=2, ms=5, label=state)
+                        fmt=marker, color=colour, capsize=2, ms=5,
+                        mfc=colour if resolved else "none", alpha=1.0 if resolved else 0.5,
+                        label=state if resolved else f"{state}, n ≤ 2 (λ set by the box)")
+    ax.set_yscale("log")
     if not len(d):
         ax.text(0.5, 0.5, f"no run in a wave state\n{_why_undetermined(rows)}", ha="center",
                 va="center", transform=ax.transAxes, fontsize=8)
     ax.set_xlabel("f √(H/g)")
     ax.set_ylabel("λ / H")
     ax.set_title("Dispersion of the surface waves", fontsize=10)
-    ax.legend(frameon=False)
+    ax.legend(frameon=False, fontsize=8)
     return fig
 
 

@@ -354,3 +354,20 @@ def test_phase_diagram_draws_a_frozen_surface_apart_from_other_and_marks_undeter
     drawn = [c for c in fig.axes[0].collections if c.get_label() == "undetermined"]
     assert drawn and drawn[0].get_facecolor().size  # a line marker drawn in its colour
     plt.close(fig)
+
+
+def test_dispersion_keeps_wave_runs_and_flags_the_box_modes():
+    import pandas as pd
+
+    from analysis.sweep import dispersion
+
+    table = pd.DataFrame({
+        "system": "w", "branch": "independent", "seed": 1, "f": [10.0, 10.0, 20.0],
+        "Gamma": [3.0, 6.0, 3.0], "wave_state": ["f/2", "f/2", "other"],
+        "layer_depth": 1.0, "wave_wavelength": [8.0, 32.0, 4.0],
+        "wave_wavelength_min": [7.1, 21.3, 3.8], "wave_wavelength_max": [9.1, 64.0, 4.3],
+        "wave_n": [4, 1, 8]})
+    d = dispersion(table, 981.0)
+    assert list(d["Gamma"]) == [3.0, 6.0]  # "other" has no dispersion
+    assert list(d["resolved"]) == [True, False]
+    assert d["f_H"].iloc[0] == pytest.approx(10.0 * np.sqrt(1.0 / 981.0))
