@@ -171,10 +171,23 @@ def _steady_fields(run: Path) -> tuple[dict[str, np.ndarray], np.ndarray]:
     return fields, d["t_over_T"][keep]
 
 
+def _clearest(runs: pd.DataFrame) -> pd.Series:
+    """The run whose deciding field has the strongest line (a wave state), else the one
+    with the largest surface pattern."""
+    def order(r: pd.Series) -> float:
+        col = f"wave_{r.get('wave_deciding_field', '')}_order_line"
+        return float(r[col]) if r.get("wave_state") in ("f/2", "f/4") and col in r \
+            and np.isfinite(r[col]) else -np.inf
+    scores = runs.apply(order, axis=1)
+    if np.isfinite(scores).any():
+        return runs.loc[scores.idxmax()]
+    return runs.sort_values("wave_amplitude").iloc[-1]
+
+
 def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """One row per wave state found in the figure system: the run of that state with the
-    largest surface pattern, its s and V_x space–time images (last 12 steady periods) and
-    the folded spectrum of every field that the classifier decided from."""
+    """One row per wave state found in the figure system: the clearest run of that state
+    (:func:`_clearest`), its s and V_x space–time images (last 12 steady periods) and the
+    folded spectrum of every field that the classifier decided from."""
     from analysis.figures import run_dir  # the one place run folders are named
 
     rows = _system(table, opts["system"])
@@ -183,7 +196,7 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
     fig, axes = plt.subplots(max(1, len(states)), 3, figsize=(15, 3.6 * max(1, len(states))),
                              squeeze=False)
     for ax_row, state in zip(axes, states, strict=False):
-        r = rows[rows["wave_state"] == state].sort_values("wave_amplitude").iloc[-1]
+        r = _clearest(rows[rows["wave_state"] == state])
         run = run_dir(results, opts["system"], r)
         fields, t = _steady_fields(run)
         width = _width(run)
