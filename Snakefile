@@ -85,8 +85,8 @@ def vibrate_priority(w):
 
 
 def pile_priority(w):
-    return 1 + max(point_priority(pt) for pt in POINTS
-                   if pt.system == w.system and pt.seed == int(w.seed))
+    return 1 + max((point_priority(pt) for pt in POINTS
+                    if pt.system == w.system and pt.seed == int(w.seed)), default=0)
 
 
 report: "report/workflow.rst"

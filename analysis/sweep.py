@@ -9,11 +9,11 @@ onset only, so the fit takes the Γ up to the one where that band's mean amplitu
 state are left out unless they name this band as their secondary: a strong f/2 pattern
 leaks power into the f/4 band, whose amplitude would then grow from the f/2 onset on (on
 the phase profile's first run this placed the f/4 "onset" at f = 10 Hz at Γ = 1.9,
-where every run was f/2). The fit needs a run in the band's state and goes up to the
-amplitude peak among those. Beside it, the state boundary as the Γ grid brackets it:
-the lowest Γ where most runs show the band (as state or secondary), the sampled Γ below
-it, and their midpoint (±half the gap): model-free, and the only measure of an f/2 → f/4
-change, which is no onset from a flat layer.
+where every run was f/2). The fit needs a run showing the band (as its state or its
+secondary) and goes up to the amplitude peak among those. Beside it, the state boundary
+as the Γ grid brackets it: the lowest Γ where most classified runs show the band, the
+sampled Γ below it, and their midpoint (± half the gap): model-free, and the only
+measure of an f/2 → f/4 change, which is no onset from a flat layer.
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ BANDS = {"f/2": ("wave_amplitude_half", "wave_amplitude_half_spread"),
 MIN_RESOLVED_MODE = 3
 #: Columns of the onset table.
 ONSET_COLUMNS = ("system", "branch", "f", "band", "gamma_c", "gamma_c_err", "bracketed",
-                 "points", "gamma_max", "slope", "background", "state_from", "state_above",
+                 "points", "gamma_max", "slope", "background", "state_from", "state_below",
                  "state_gamma", "reason")
 
 
@@ -58,9 +58,19 @@ def _shows(runs: pd.DataFrame, band: str) -> pd.Series:
     return (runs["wave_state"] == band) | (secondary == band)
 
 
+def _classified(runs: pd.DataFrame) -> pd.DataFrame:
+    """The runs with a wave state (not undetermined): only they place a boundary."""
+    if "wave_state" not in runs:
+        return runs.iloc[:0]
+    state = runs["wave_state"]
+    return runs[state.notna() & (state != "undetermined")]
+
+
 def state_bracket(runs: pd.DataFrame, band: str) -> tuple[float, float, float]:
-    """(lowest Γ where most runs show ``band``, the largest sampled Γ below it, their
-    midpoint): the state boundary as the grid places it, NaN where it does not."""
+    """(lowest Γ where most classified runs show ``band``, the largest Γ below it where
+    most do not, their midpoint): the state boundary as the grid places it, NaN where it
+    does not. Undetermined runs place nothing."""
+    runs = _classified(runs)
     shown = _shows(runs, band).groupby(runs["Gamma"]).mean()
     inside = shown.index[shown > 0.5]
     if not len(inside):
@@ -83,17 +93,20 @@ def onsets(table: pd.DataFrame) -> pd.DataFrame:
             row = {"system": system, "branch": branch, "f": f, "band": band,
                    "gamma_c": np.nan, "gamma_c_err": np.nan, "bracketed": False,
                    "points": 0, "gamma_max": np.nan, "slope": np.nan,
-                   "background": np.nan, "state_from": first, "state_above": below,
+                   "background": np.nan, "state_from": first, "state_below": below,
                    "state_gamma": mid, "reason": ""}
-            g = band_runs(runs, band)
-            if col not in g or not np.isfinite(g[col]).any():
+            if col not in runs or not np.isfinite(runs[col]).any():
                 rows.append({**row, "reason": "no wave amplitudes (runs undetermined)"})
                 continue
+            g = band_runs(runs, band)
             shows = _shows(g, band)
-            if not shows.any():
-                rows.append({**row, "reason": f"no run in the {band} state"})
+            peaks = g[shows].groupby("Gamma")[col].mean().dropna()
+            if not len(peaks):
+                why = (f"no {band} amplitude among the runs in the {band} state"
+                       if shows.any() else f"no run in the {band} state")
+                rows.append({**row, "reason": why})
                 continue
-            peak = g[shows].groupby("Gamma")[col].mean().idxmax()
+            peak = peaks.idxmax()
             row["gamma_max"] = float(peak)
             try:
                 fit = fit_onset(g["Gamma"], g[col], g[err], gamma_max=peak)
@@ -102,8 +115,8 @@ def onsets(table: pd.DataFrame) -> pd.DataFrame:
                 continue
             reason = "" if fit.bracketed else "onset at the edge of the sampled Γ: a bound"
             if np.isfinite(below) and fit.gamma_c + 2 * fit.gamma_c_err < below:
-                reason = (f"fitted Γ_c below Γ = {below:g}, where no run is {band} yet: "
-                          "a growing background, not this state's onset")
+                reason = (f"fitted Γ_c below Γ = {below:g}, where most runs are not {band} "
+                          "yet: a growing background, not this state's onset")
             rows.append({**row, "gamma_c": fit.gamma_c, "gamma_c_err": fit.gamma_c_err,
                          "bracketed": fit.bracketed and not reason, "points": fit.points,
                          "slope": fit.slope, "background": fit.background,
@@ -128,6 +141,7 @@ def dispersion(table: pd.DataFrame, gravity: float) -> pd.DataFrame:
                      ("lambda_max_over_H", "wave_wavelength_max")):
         w[out] = w[col] / w["H"]
     w["n"] = w["wave_n"] if "wave_n" in w else np.nan
-    w["resolved"] = w["n"] >= MIN_RESOLVED_MODE
+    # unknown n (an older table): not flagged as a box mode
+    w["resolved"] = ~(w["n"] < MIN_RESOLVED_MODE)
     return w[["system", "branch", "seed", "f", "Gamma", "wave_state", "H", "f_H",
               "lambda_over_H", "lambda_min_over_H", "lambda_max_over_H", "n", "resolved"]]

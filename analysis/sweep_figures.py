@@ -119,7 +119,7 @@ def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> p
                                                             else " (bound)")
                 ax.axvline(gc, color=colours[f], ls=ls, lw=0.7)
             if len(fit) and np.isfinite(fit["state_gamma"].iloc[0]):
-                half = (fit["state_from"].iloc[0] - fit["state_above"].iloc[0]) / 2
+                half = (fit["state_from"].iloc[0] - fit["state_below"].iloc[0]) / 2
                 label += f"; state from {fit['state_gamma'].iloc[0]:.2f} ± {half:.2f}"
             ax.errorbar(m["Gamma"], m[col], m[err], marker=marker, ls=ls, capsize=2, ms=4,
                         color=colours[f], label=label)
@@ -192,11 +192,12 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
 
     rows = _system(table, opts["system"])
     rows = rows[rows["branch"] == "independent"]
-    states = [s for s in ("f/2", "f/4", "other", "none") if (rows["wave_state"] == s).any()]
+    shown = shown_state(rows)
+    states = [s for s in ("f/2", "f/4", "other", "static", "none") if (shown == s).any()]
     fig, axes = plt.subplots(max(1, len(states)), 3, figsize=(15, 3.6 * max(1, len(states))),
                              squeeze=False)
     for ax_row, state in zip(axes, states, strict=False):
-        r = _clearest(rows[rows["wave_state"] == state])
+        r = _clearest(rows[shown == state])
         run = run_dir(results, opts["system"], r)
         fields, t = _steady_fields(run)
         width = _width(run)
@@ -206,7 +207,8 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
         draw_spectrum(ax_row[2], fields, t, result)
         decided = r.get("wave_deciding_field", "")
         decided = decided if isinstance(decided, str) and decided else "no field"
-        ax_row[0].set_title(f"Γ = {r['Gamma']:g}, f = {r['f']:g} Hz: {state} "
+        ax_row[0].set_title(f"Γ = {r['Gamma']:g}, f = {r['f']:g} Hz: "
+                            f"{STATE_LABELS.get(state, state)} "
                             f"(decided by {decided}); surface s − its x-mean", fontsize=8)
     if not states:
         axes[0, 0].text(0.5, 0.5, f"no classified run\n{_why_undetermined(rows)}",

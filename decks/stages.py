@@ -214,35 +214,37 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
                      params["engine"]["mpi_ranks"], engine, keep=resume is not None,
                      resumable=bool(params.get("checkpoint_every")))
     parts = {"series": series_part, "dump": dump_part, "final": final_part}
+    finals = {"series": series_file, "dump": dump_file, "final": workdir / "final.restart"}
     try:
-        series = _publish(parts, workdir, params, log, engine)
-    except KeyboardInterrupt:  # Ctrl-C after the engine ended, before the summary
-        mark_incomplete([series_file, dump_file, workdir / "final.restart", *parts.values()])
+        series = _publish(parts, finals, params, log, engine)
+        summary = {
+            "system": params["system"], "seed": params["seed"],
+            "Gamma": params["Gamma"], "f": params["f"], "amplitude": params["amplitude"],
+            "branch": params["branch"], "starts_from": params["starts_from"],
+            "phase_convention": params["phase_convention"],
+            "frame": params["engine"]["frame"],
+            "engine": run.version, "atoms": run.atoms, "steps": run.steps,
+            "resumed_from_step": resume[0] if resume else None,
+            "steps_per_s": run.steps_per_s, "engine_wall_s": run.wall_s,
+            "wall_s": time.perf_counter() - start,
+            "series_rows": int(len(series)),
+            "max_plate_overlap": float(series[:, SERIES_COLUMNS.index("plate_overlap")].max()),
+            "bytes": {p.name: p.stat().st_size for p in (series_file, dump_file)},
+            "complete": True,
+        }
+        write_json(workdir / "summary.json", summary)  # last: the run's mark of completion
+    except KeyboardInterrupt:  # Ctrl-C after the engine ended, before the summary was out
+        mark_incomplete([*finals.values(), *parts.values(), workdir / "summary.json"])
         raise EngineInterrupted(f"vibrate run in {workdir} interrupted (Ctrl-C while its "
                                 f"outputs were being finished): not a failure; run the "
                                 f"workflow again to redo it\n  engine log: {log}") from None
-    products = [series_file, dump_file]
-    summary = {
-        "system": params["system"], "seed": params["seed"],
-        "Gamma": params["Gamma"], "f": params["f"], "amplitude": params["amplitude"],
-        "branch": params["branch"], "starts_from": params["starts_from"],
-        "phase_convention": params["phase_convention"], "frame": params["engine"]["frame"],
-        "engine": run.version, "atoms": run.atoms, "steps": run.steps,
-        "resumed_from_step": resume[0] if resume else None,
-        "steps_per_s": run.steps_per_s, "engine_wall_s": run.wall_s,
-        "wall_s": time.perf_counter() - start,
-        "series_rows": int(len(series)),
-        "max_plate_overlap": float(series[:, SERIES_COLUMNS.index("plate_overlap")].max()),
-        "bytes": {p.name: p.stat().st_size for p in products},
-        "complete": True,
-    }
-    write_json(workdir / "summary.json", summary)
     return summary
 
 
-def _publish(parts: dict[str, Path], workdir: Path, params: dict[str, Any], log: Path,
-             engine: str) -> np.ndarray:
-    """Check a finished run's series and give its partial outputs their final names.
+def _publish(parts: dict[str, Path], finals: dict[str, Path], params: dict[str, Any],
+             log: Path, engine: str) -> np.ndarray:
+    """Check a finished run's series and give its partial outputs (``parts``) their final
+    names (``finals``), both keyed series, dump, final.
 
     Returns the series table. A series that fails the checks (NaN, lost disks, a plate
     overlap past the guard) raises ``EngineError`` and leaves the parts ``*.incomplete``.
@@ -254,11 +256,12 @@ def _publish(parts: dict[str, Path], workdir: Path, params: dict[str, Any], log:
         mark_incomplete(list(parts.values()))
         raise
     if engine == "lammps":
-        parts["dump"].replace(workdir / "dump.lammpstrj.gz")
+        parts["dump"].replace(finals["dump"])
     else:
-        _gzip(parts["dump"], workdir / "dump.lammpstrj.gz")
-    parts["series"].replace(workdir / "series.txt")
-    parts["final"].replace(workdir / "final.restart")
-    for done in workdir.glob("checkpoint.*"):  # the restarts and their checkpoint.json
+        _gzip(parts["dump"], finals["dump"])
+    parts["series"].replace(finals["series"])
+    parts["final"].replace(finals["final"])
+    # the engine restarts and their checkpoint.json
+    for done in finals["series"].parent.glob("checkpoint.*"):
         done.unlink()
     return series

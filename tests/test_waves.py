@@ -267,7 +267,7 @@ def test_f4_onset_ignores_the_f2_runs_whose_pattern_leaks_into_the_f4_band():
     fit = onsets(table).set_index("band").loc["f/4"]
     assert abs(fit["gamma_c"] - 4.6) < max(3 * fit["gamma_c_err"], 0.3), fit.to_dict()
     # the grid's bracket of the state boundary: f/4 from Γ = 5, not at 4.5
-    assert (fit["state_from"], fit["state_above"], fit["state_gamma"]) == (5.0, 4.5, 4.75)
+    assert (fit["state_from"], fit["state_below"], fit["state_gamma"]) == (5.0, 4.5, 4.75)
     # were the f/2 runs counted, the leak would pull the onset down into their region
     table["wave_state"] = np.where(state == "none", "none", "f/4")
     assert onsets(table).set_index("band").loc["f/4", "gamma_c"] < 4.0
@@ -371,3 +371,27 @@ def test_dispersion_keeps_wave_runs_and_flags_the_box_modes():
     assert list(d["Gamma"]) == [3.0, 6.0]  # "other" has no dispersion
     assert list(d["resolved"]) == [True, False]
     assert d["f_H"].iloc[0] == pytest.approx(10.0 * np.sqrt(1.0 / 981.0))
+
+
+def test_onset_table_edge_cases_undetermined_runs_and_missing_amplitudes():
+    import pandas as pd
+
+    from analysis.sweep import onsets, state_bracket
+
+    base = {"system": "s", "branch": "independent", "f": 10.0, "wave_secondary": np.nan,
+            "wave_amplitude_half_spread": 0.01, "wave_amplitude_quarter_spread": 0.01}
+    # an undetermined Γ places no boundary: f/4 lies between 2 and 4
+    t = pd.DataFrame({**base, "Gamma": [2.0, 3.0, 4.0],
+                      "wave_state": ["none", "undetermined", "f/4"],
+                      "wave_amplitude_half": 0.02, "wave_amplitude_quarter": [0.02, 0.1, 0.5]})
+    assert state_bracket(t, "f/4") == (4.0, 2.0, 3.0)
+    # every run f/2: the f/4 row says so, not "undetermined"
+    t = pd.DataFrame({**base, "Gamma": [2.0, 3.0, 4.0, 5.0], "wave_state": "f/2",
+                      "wave_amplitude_half": [0.1, 0.5, 0.8, 1.0],
+                      "wave_amplitude_quarter": 0.3})
+    assert onsets(t).set_index("band").loc["f/4", "reason"] == "no run in the f/4 state"
+    # the runs in the state have no amplitude in its band: a reason, no crash
+    t["wave_state"] = ["none", "none", "f/4", "f/4"]
+    t["wave_amplitude_quarter"] = [0.02, 0.03, np.nan, np.nan]
+    assert onsets(t).set_index("band").loc["f/4", "reason"] == \
+        "no f/4 amplitude among the runs in the f/4 state"

@@ -172,7 +172,8 @@ def test_slurm_profile_gives_every_engine_job_its_resources(tmp_path):
         seen[rule] += 1
         wild = dict(re.findall(r"(\w+)=([^,\s]+)", re.search(r"wildcards: (.*)", body)[1]))
         res = dict(re.findall(r"(\w+)=([^,\s]+)", re.search(r"resources: (.*)", body)[1]))
-        rank = int(re.search(r"priority: (\d+)", body)[1])
+        found = re.search(r"priority: (\d+)", body)  # a dry run omits priority 0
+        rank = int(found[1]) if found else 0
         if rule == "vibrate":
             pt = find_point(cfg, wild["system"], int(wild["seed"]), wild["point"])
             steps = vibrate_params(cfg, pt)["steps"]
