@@ -46,8 +46,7 @@ def band_runs(runs: pd.DataFrame, band: str) -> pd.DataFrame:
     if "wave_state" not in runs:
         return runs
     other = next(b for b in BANDS if b != band)
-    secondary = runs["wave_secondary"] if "wave_secondary" in runs else ""
-    return runs[(runs["wave_state"] != other) | (secondary == band)]
+    return runs[(runs["wave_state"] != other) | _shows(runs, band)]
 
 
 def _shows(runs: pd.DataFrame, band: str) -> pd.Series:

@@ -177,10 +177,13 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     (workdir / "summary.json").unlink(missing_ok=True)
     write_json(workdir / "params.json", params)
     engine = params["engine"]["name"]
-    series_file, dump_file = workdir / "series.txt", workdir / "dump.lammpstrj.gz"
     series_part, final_part = workdir / "series.part", workdir / "final.restart.part"
     # LIGGGHTS writes plain text dumps; they are compressed once the run has succeeded
     dump_part = workdir / ("dump.part.gz" if engine == "lammps" else "dump.part")
+    # what the engine writes, and the names it gets once the run has succeeded
+    parts = {"series": series_part, "dump": dump_part, "final": final_part}
+    finals = {"series": workdir / "series.txt", "dump": workdir / "dump.lammpstrj.gz",
+              "final": workdir / "final.restart"}
     resume = _checkpoint(workdir, params) if params.get("checkpoint_every") else None
     if resume and series_part.exists() and dump_part.exists():
         _truncate_outputs(series_part, dump_part, resume[0])
@@ -207,14 +210,12 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
         "resume": resume[0] if resume else 0,
     }))
     log = workdir / "log.lammps"
-    for final in (series_file, dump_file, workdir / "final.restart"):
+    for final in finals.values():
         final.unlink(missing_ok=True)
     start = time.perf_counter()
-    run = run_engine(deck, log, params["N"], [series_part, dump_part, final_part],
+    run = run_engine(deck, log, params["N"], list(parts.values()),
                      params["engine"]["mpi_ranks"], engine, keep=resume is not None,
                      resumable=bool(params.get("checkpoint_every")))
-    parts = {"series": series_part, "dump": dump_part, "final": final_part}
-    finals = {"series": series_file, "dump": dump_file, "final": workdir / "final.restart"}
     try:
         series = _publish(parts, finals, params, log, engine)
         summary = {
@@ -229,7 +230,7 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
             "wall_s": time.perf_counter() - start,
             "series_rows": int(len(series)),
             "max_plate_overlap": float(series[:, SERIES_COLUMNS.index("plate_overlap")].max()),
-            "bytes": {p.name: p.stat().st_size for p in (series_file, dump_file)},
+            "bytes": {p.name: p.stat().st_size for p in (finals["series"], finals["dump"])},
             "complete": True,
         }
         write_json(workdir / "summary.json", summary)  # last: the run's mark of completion

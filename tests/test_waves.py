@@ -5,12 +5,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import matplotlib.pyplot as plt
 import numpy as np
+import pandas as pd
 import pytest
 
 from analysis.fields import binned_fields, surface_profile
 from analysis.onset import fit_onset
 from analysis.readers import iter_frames
+from analysis.sweep import dispersion, onsets, state_bracket
+from analysis.sweep_figures import fig_phase, shown_state
 from analysis.waves import (
     LOCK,
     MIN_PERIODS,
@@ -251,10 +255,6 @@ def test_onset_below_the_sampled_range_is_not_bracketed():
 def test_f4_onset_ignores_the_f2_runs_whose_pattern_leaks_into_the_f4_band():
     """An f/2 region (Γ 2–4) whose quarter-band amplitude grows with the f/2 pattern, then
     f/4 from Γ_c = 4.6: the f/4 onset is fitted on the f/4 runs and those below them."""
-    import pandas as pd
-
-    from analysis.sweep import onsets
-
     gamma, quarter, spread = _curve(4.6, 2)
     state = np.where(gamma < 2.25, "none", np.where(gamma < 4.6, "f/2", "f/4"))
     leak = np.where(state == "f/2", 0.3 * (gamma - 2.0), 0.0)  # grows from the f/2 onset
@@ -335,11 +335,6 @@ def test_f2_and_f4_together_name_the_weaker_as_secondary():
 def test_phase_diagram_draws_a_frozen_surface_apart_from_other_and_marks_undetermined():
     """The figure's state: "other"/"static" is a static pattern (no wave), "other"/
     "unlocked" stays other; undetermined points get a visible marker."""
-    import matplotlib.pyplot as plt
-    import pandas as pd
-
-    from analysis.sweep_figures import fig_phase, shown_state
-
     rows = pd.DataFrame({
         "system": "wide", "branch": "independent", "f": 10.0, "Gamma": [1.5, 2.0, 3.0, 4.0],
         "wave_state": ["other", "other", "f/2", "undetermined"],
@@ -357,10 +352,6 @@ def test_phase_diagram_draws_a_frozen_surface_apart_from_other_and_marks_undeter
 
 
 def test_dispersion_keeps_wave_runs_and_flags_the_box_modes():
-    import pandas as pd
-
-    from analysis.sweep import dispersion
-
     table = pd.DataFrame({
         "system": "w", "branch": "independent", "seed": 1, "f": [10.0, 10.0, 20.0],
         "Gamma": [3.0, 6.0, 3.0], "wave_state": ["f/2", "f/2", "other"],
@@ -374,10 +365,6 @@ def test_dispersion_keeps_wave_runs_and_flags_the_box_modes():
 
 
 def test_onset_table_edge_cases_undetermined_runs_and_missing_amplitudes():
-    import pandas as pd
-
-    from analysis.sweep import onsets, state_bracket
-
     base = {"system": "s", "branch": "independent", "f": 10.0, "wave_secondary": np.nan,
             "wave_amplitude_half_spread": 0.01, "wave_amplitude_quarter_spread": 0.01}
     # an undetermined Γ places no boundary: f/4 lies between 2 and 4
