@@ -69,6 +69,16 @@ SCENES = {
     "single": ({"W": 1.0, "N": 1}, 100_000, {"radius_std": 0.0}),
 }
 
+#: The end of every bare deck: the timestep, the one observable (U every 100 steps), the run.
+_RUN = """\
+timestep        {timestep}
+variable        absvx atom abs(vx)
+compute         U all reduce ave v_absvx
+thermo_style    custom step c_U
+thermo          100
+run             {steps}
+"""
+
 BARE = {
     "lammps": """\
 read_restart    "{restart}"
@@ -82,13 +92,7 @@ fix             plate all wall/gran granular hooke {k_n} {gamma_n} &
                 damping mass_velocity yplane 0.0 NULL wiggle y {amplitude} {period}
 fix             move all nve/sphere disc
 fix             flat all enforce2d
-timestep        {timestep}
-variable        absvx atom abs(vx)
-compute         U all reduce ave v_absvx
-thermo_style    custom step c_U
-thermo          100
-run             {steps}
-""",
+""" + _RUN,
     "liggghts": """\
 newton          off
 read_restart    "{restart}"
@@ -108,13 +112,7 @@ fix             plate all wall/gran model hooke/stiffness tangential history &
                 primitive type 1 yplane 0.0
 fix             move all nve/sphere
 fix             flat all enforce2d
-timestep        {timestep}
-variable        absvx atom abs(vx)
-compute         U all reduce ave v_absvx
-thermo_style    custom step c_U
-thermo          100
-run             {steps}
-""",
+""" + _RUN,
 }
 
 #: LAMMPS deck writing the relaxed pile as a data file (positions, radii, masses, velocities).
