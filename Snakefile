@@ -7,18 +7,23 @@ import warnings
 from pathlib import Path
 
 from granwave.config import (
-    cores_warning, find_point, job_priority, layered_config, load_config, points,
-    previous_point, relax_params, runtime_minutes, vibrate_params,
+    ConfigError, cores_warning, layered_config, load_config, pile_priorities, point_index,
+    points, previous_point, relax_params, runtime_minutes, vibrate_params,
 )
+from granwave.preflight import check_writable
+from granwave.yamlio import config_entries, duplicate_overrides
 from decks import stages
 from analysis import figures, pipeline
 
 # `--configfile X` replaces config.yaml instead of being merged into it, so a profile
 # never inherits systems it does not name; `--config key=value` overrides are laid on top
 # of whichever file is read, their values typed as YAML.
+if workflow.is_main_process and (repeated := duplicate_overrides(config_entries(sys.argv))):
+    raise ConfigError(repeated)  # Snakemake keeps a repeated --config key's last value
 CFG = load_config(layered_config(  # raises ConfigError naming each bad key before any job
     workflow.overwrite_configfiles or ["config.yaml"], dict(workflow.config_settings.config)))
 POINTS = points(CFG)
+POINT = point_index(POINTS)  # {(system, seed, key): point}: one lookup per job, not a scan
 RUN = "results/{system}/seed{seed}/{point}"
 SKIPPED = figures.skipped(CFG)  # figures with nothing to show: {stem: why}
 FIGURES = figures.figure_files("figures", SKIPPED)
@@ -48,8 +53,12 @@ def run_dir(pt):
     return RUN.format(system=pt.system, seed=pt.seed, point=pt.key)
 
 
+if workflow.is_main_process:  # before any job: Snakemake's own OSError is a traceback
+    check_writable([Path(run_dir(pt)) for pt in POINTS] + [Path("figures")])
+
+
 def point_of(w):
-    return find_point(CFG, w.system, int(w.seed), w.point)
+    return POINT[w.system, int(w.seed), w.point]
 
 
 def start_state(w):
@@ -76,17 +85,15 @@ def vibrate_minutes(w):
 
 
 # longest engine jobs first; a run's analysis right after it; a pile before its points
-def point_priority(pt):
-    return job_priority(CFG, pt.system, vibrate_params(CFG, pt)["steps"])
+PRIORITY, PILE_PRIORITY = pile_priorities(CFG, POINTS)
 
 
 def vibrate_priority(w):
-    return point_priority(point_of(w))
+    return PRIORITY[point_of(w)]
 
 
 def pile_priority(w):
-    return 1 + max((point_priority(pt) for pt in POINTS
-                    if pt.system == w.system and pt.seed == int(w.seed)), default=0)
+    return PILE_PRIORITY[w.system, int(w.seed)]
 
 
 report: "report/workflow.rst"

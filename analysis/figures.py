@@ -270,6 +270,10 @@ def skipped(cfg: dict[str, Any]) -> dict[str, str]:
                                     f"{analysis['correlation_max_gamma']:g}")
     if opts.get("tube_system") is None:
         out["fig12_tube_flights"] = "no narrow-tube system (figures.tube_system)"
+    for stem, key in (("fig1_U_t", "U_t_gammas"), ("fig3_U_a", "U_a_gammas"),
+                      ("fig7_c_t", "c_t_gammas")):
+        if not opts[key]:
+            out[stem] = f"figures.{key} is empty (list a swept Γ, or leave the key out)"
     return out
 
 

@@ -99,12 +99,61 @@ def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, A
         "data_file": _relative(data_file, workdir),
         "restart_file": restart.name,
     }))
-    run = run_engine(deck, workdir / "relax.log", params["N"], [restart],
-                     params["engine"]["mpi_ranks"], engine)
+    log = workdir / "relax.log"
+    run = run_engine(deck, log, params["N"], [restart], params["engine"]["mpi_ranks"], engine)
+    state = settledness(last_thermo(log.read_text(errors="replace")), params)
+    if not state["settled"]:
+        mark_incomplete([restart])
+        raise EngineError(unsettled_message(state, params) + f"\n  engine log: {log}")
     summary = {"params": params, "engine": run.version, "wall_s": run.wall_s,
-               "steps_per_s": run.steps_per_s, "atoms": run.atoms}
+               "steps_per_s": run.steps_per_s, "atoms": run.atoms, "settled": state}
     write_json(workdir / "relax.json", summary)
     return summary
+
+
+def last_thermo(text: str) -> dict[str, float]:
+    """The last thermo row of an engine log as {column: value} (the relax deck's ``Step
+    Time Atoms c_ke c_rot c_vmax``)."""
+    names: list[str] = []
+    row: dict[str, float] = {}
+    for line in text.splitlines():
+        words = line.split()
+        if words[:1] == ["Step"]:
+            names = words
+        elif names and len(words) == len(names):
+            try:
+                row = dict(zip(names, map(float, words), strict=True))
+            except ValueError:
+                pass  # a text line of the same length
+    return row
+
+
+def settledness(thermo: dict[str, float], params: dict[str, Any]) -> dict[str, Any]:
+    """The relaxed pile's kinetic energy per disk (in <m> g <a>) and largest speed (in
+    sqrt(g <a>)) at the relaxation's end, against ``guards.settled_*``."""
+    p, g = params["particles"], params["gravity"]
+    mass = mean_disk_area(p) * p["areal_density"]
+    energy = thermo.get("c_ke", float("nan")) / params["N"] / (mass * g * p["radius_mean"])
+    speed = thermo.get("c_vmax", float("nan")) / math.sqrt(g * p["radius_mean"])
+    limits = params["guards"]
+    return {"t": thermo.get("Time", float("nan")), "ke_per_disk_over_mga": energy,
+            "vmax_over_sqrt_ga": speed, "settled": bool(
+                energy < limits["settled_energy_fraction"]
+                and speed < limits["settled_speed_fraction"])}
+
+
+def unsettled_message(state: dict[str, Any], params: dict[str, Any]) -> str:
+    """What an unsettled relaxation measured, and the keys that lengthen it."""
+    guards, steps, dt = params["guards"], params["relax"]["steps"], params["timestep"]
+    return (f"relaxation of system '{params['system']}' (seed {params['seed']}) ended "
+            f"unsettled at t = {state['t']:.3g} s: kinetic energy per disk "
+            f"{state['ke_per_disk_over_mga']:.3g} <m> g <a> (settled below "
+            f"guards.settled_energy_fraction = {guards['settled_energy_fraction']:g}), fastest "
+            f"disk {state['vmax_over_sqrt_ga']:.3g} sqrt(g <a>) (below "
+            f"guards.settled_speed_fraction = {guards['settled_speed_fraction']:g}); no point "
+            f"is vibrated from it. Raise relax.steps = {steps} (at timestep = {dt:g} s it "
+            f"settles {steps * dt:.3g} s), or check timestep, gravity (cm/s²), the system's "
+            "insert_height and relax.pack_fraction")
 
 
 def check_series(series: np.ndarray, params: dict[str, Any], log: Path) -> None:

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import copy
 import math
-import re
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
@@ -23,6 +22,7 @@ import jsonschema
 import yaml
 
 from granwave import physics
+from granwave.yamlio import YamlError, load_yaml, read_config_file
 
 SCHEMA_PATH = Path(__file__).with_name("schema.yaml")
 #: The measured speed-against-error front of the timestep, written by bench/timestep.py.
@@ -82,6 +82,12 @@ def _describe(error: jsonschema.ValidationError, texts: dict[tuple, str] | None 
                 f"{error.instance!r}): {error.message}")
     if error.validator == "required" and not where and "'systems'" in error.message:
         return NO_SYSTEMS
+    if "propertyNames" in error.schema_path:
+        name = str(error.instance)
+        shown = name if len(name) <= 40 else f"{name[:37]}... ({len(name)} characters)"
+        return (f"system name {shown!r} under '{_key(where)}' cannot name a folder "
+                "(results/<name>/): it must start with a letter, hold only letters, digits, "
+                "_ and -, and be at most 64 characters long")
     if error.validator == "additionalProperties":
         allowed = sorted(error.schema.get("properties", {}))
         extra = sorted(set(error.instance) - set(allowed))
@@ -96,26 +102,28 @@ def _describe(error: jsonschema.ValidationError, texts: dict[tuple, str] | None 
             f"config key '{_key(error.absolute_path)}' = {error.instance!r} "
             "has duplicate entries"
         )
-    return f"config key '{_key(error.absolute_path)}' = {error.instance!r}: {error.message}"
-
-
-class _Yaml12Loader(yaml.SafeLoader):
-    """PyYAML's safe loader, reading ``1e-6`` and ``1e6`` as numbers (YAML 1.2) where
-    YAML 1.1 reads them as text."""
-
-
-_Yaml12Loader.add_implicit_resolver(
-    "tag:yaml.org,2002:float",
-    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
-    list("-+0123456789"),
-)
+    hint = ""
+    if (error.validator == "type" and isinstance(error.instance, str)
+            and _wants(error.schema) & {"number", "integer"}):
+        hint = (" (write a plain decimal number: YAML 1.2 reads forms such as 5:00:00 "
+                "as text, not as base 60)")
+    return (f"config key '{_key(error.absolute_path)}' = {error.instance!r}: "
+            f"{error.message}{hint}")
 
 
 def yaml_value(text: str) -> Any:
-    """``text`` typed as a YAML value (number, bool, null, list, mapping or string)."""
+    """``text`` typed as a YAML 1.2 value (number, bool, null, list, mapping or string).
+
+    Raises
+    ------
+    ConfigError
+        If ``text`` is a mapping that repeats a key.
+    """
     try:
-        return yaml.load(text, Loader=_Yaml12Loader)  # a SafeLoader subclass
-    except yaml.YAMLError:
+        return load_yaml(text)
+    except YamlError as err:
+        if "is given again" in str(err):
+            raise ConfigError([str(err)]) from None
         return text
 
 
@@ -335,6 +343,8 @@ def _semantic_problems(cfg: dict[str, Any]) -> list[str]:
     problems += _branch_problems(cfg)
     problems += _period_problems(cfg)
     problems += _impact_problems(cfg)
+    problems += _limit_problems(cfg)
+    problems += _relax_problems(cfg)
     width = cfg["analysis"]["bin_width"]
     for name, sysc in cfg["systems"].items():
         if width > sysc["W"]:
@@ -500,6 +510,125 @@ def _impact_problems(cfg: dict[str, Any]) -> list[str]:
     return problems
 
 
+#: LAMMPS counts the steps of one ``run`` (and every interval) in a signed 32-bit int.
+MAX_RUN_STEPS = 2**31 - 1
+#: The relaxation must last at least this many free-fall times from the top of the
+#: insertion region, sqrt(2 h / g): the disks first fall, then bounce and settle (the
+#: default pile needs about 2.5: its rms speed stays below 1e-2 cm/s from 0.25 s on).
+MIN_RELAX_FALL_TIMES = 1.5
+#: Rejection sampling of the truncated Gaussian radii keeps erf(cut/√2) of its draws;
+#: below this fraction the pack job would spin (cut 1e-9 keeps 1 draw in 10⁹).
+MIN_RADIUS_ACCEPTANCE = 0.01
+#: A field bin narrower than this many mean radii holds less than one disk per layer:
+#: its V_x, m and h are single disks' or empty, and the bins multiply the memory.
+MIN_BIN_RADII = 1.0
+#: The analysis of one run holds about this many copies of its four binned fields
+#: (frames × bins float64: the per-frame rows, their stack, the figures' normalised
+#: copies); measured 2.35 GB for 401 frames × 40 000 bins.
+FIELD_COPIES = 5
+
+
+def analysis_memory_mb(cfg: dict[str, Any], system: str) -> tuple[float, float]:
+    """Estimated peak memory (MB) of analysing one run of ``system``: (its binned fields
+    over every snapshot, the c(t) buffers of ``analysis.autocorrelation_periods``, which
+    hold that many periods of every disk's v_x, twice, and a row per snapshot)."""
+    sysc, vib, opts = cfg["systems"][system], cfg["vibrate"], cfg["analysis"]
+    frames = vib["periods"] * vib["dumps_per_period"] + 1
+    bins = max(1, math.floor(sysc["W"] / opts["bin_width"]))
+    lag = opts["autocorrelation_periods"] * vib["dumps_per_period"] + 1
+    fields = 8.0 * FIELD_COPIES * 4 * frames * bins / 1e6
+    return fields, 8.0 * 2 * lag * (2 * sysc["N"] + frames) / 1e6
+
+
+def _limit_problems(cfg: dict[str, Any]) -> list[str]:
+    """Values that pass every range but cannot work: step counts past the engine's
+    integers, radii that cannot be sampled, bins narrower than a disk, an analysis
+    larger than a job's memory."""
+    problems: list[str] = []
+    for key in ("steps", "thermo_every"):
+        if cfg["relax"][key] > MAX_RUN_STEPS:
+            problems.append(f"config key 'relax.{key}' = {cfg['relax'][key]!r} exceeds the "
+                            f"engine's largest step count {MAX_RUN_STEPS} (2^31 - 1)")
+    for f in sorted({f for sysc in cfg["systems"].values() for f in sysc["f"]}):
+        steps = round(cfg["vibrate"]["periods"] * round(1.0 / (f * cfg["timestep"])))
+        if steps > MAX_RUN_STEPS:
+            problems.append(
+                f"config key 'vibrate.periods' = {cfg['vibrate']['periods']!r} runs {steps} "
+                f"steps at f = {f:g} Hz and timestep {cfg['timestep']:g} s, more than the "
+                f"engine's largest step count {MAX_RUN_STEPS} (2^31 - 1): use fewer periods "
+                "or a larger timestep")
+    p = cfg["particles"]
+    accept = math.erf(p["radius_cut_sigma"] / math.sqrt(2.0))
+    if p["radius_std"] > 0 and accept < MIN_RADIUS_ACCEPTANCE:
+        cut = math.sqrt(2.0) * _erfinv(MIN_RADIUS_ACCEPTANCE)
+        problems.append(
+            f"config key 'particles.radius_cut_sigma' = {p['radius_cut_sigma']!r} keeps "
+            f"{accept:.3g} of the Gaussian's draws (erf(cut/√2)): the packing would redraw "
+            f"nearly every radius; use radius_cut_sigma >= {cut:.3g}, or radius_std: 0 for "
+            "disks of one size")
+    width, floor = cfg["analysis"]["bin_width"], MIN_BIN_RADII * p["radius_mean"]
+    if width < floor:
+        problems.append(
+            f"config key 'analysis.bin_width' = {width!r} cm is narrower than "
+            f"{MIN_BIN_RADII:g} mean disk radius ({floor:g} cm): a bin would hold less than "
+            "one disk per layer, so its fields are single disks or empty; use at least "
+            f"{floor:g} cm (the default {_default('analysis', 'bin_width')} cm is two mean "
+            "diameters)")
+        return problems  # the memory estimate below would only repeat it
+    limit = cfg["resources"]["mem_mb"]
+    for name, sysc in cfg["systems"].items():
+        fields, buffers = analysis_memory_mb(cfg, name)
+        if fields + buffers <= limit:
+            continue
+        frames = cfg["vibrate"]["periods"] * cfg["vibrate"]["dumps_per_period"] + 1
+        cause = (f"{math.floor(sysc['W'] / width)} bins of analysis.bin_width = {width!r} "
+                 f"across systems.{name}.W = {sysc['W']!r} x {frames:g} snapshots of 4 fields"
+                 if fields >= buffers else
+                 f"c(t) buffers of analysis.autocorrelation_periods = "
+                 f"{cfg['analysis']['autocorrelation_periods']!r} periods of every disk's "
+                 f"v_x, systems.{name}.N = {sysc['N']!r}")
+        problems.append(
+            f"system '{name}': analysing one run would need about {fields + buffers:.0f} MB "
+            f"({cause}), more than resources.mem_mb = {limit}; change those keys (or fewer "
+            "vibrate.periods or dumps_per_period), or raise resources.mem_mb")
+    return problems
+
+
+def _erfinv(y: float) -> float:
+    """Inverse of math.erf on (0, 1), by bisection (only the bound of a message)."""
+    lo, hi = 0.0, 10.0
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if math.erf(mid) < y else (lo, mid)
+    return 0.5 * (lo + hi)
+
+
+def free_fall_time(cfg: dict[str, Any], system: str) -> float:
+    """Time (s) a disk takes to fall from the top of the insertion region to the plate."""
+    return math.sqrt(2.0 * insert_height(cfg, system) / cfg["gravity"])
+
+
+def _relax_problems(cfg: dict[str, Any]) -> list[str]:
+    """A relaxation too short for the disks to reach the plate and settle."""
+    problems: list[str] = []
+    duration = cfg["relax"]["steps"] * cfg["timestep"]
+    for name in cfg["systems"]:
+        fall = free_fall_time(cfg, name)
+        if duration >= MIN_RELAX_FALL_TIMES * fall:
+            continue
+        need = math.ceil(MIN_RELAX_FALL_TIMES * fall / cfg["timestep"])
+        hint = (" (gravity is in cm/s²: 981 on Earth, not 9.81)" if cfg["gravity"] < 100
+                else "")
+        problems.append(
+            f"config key 'relax.steps' = {cfg['relax']['steps']!r} at timestep = "
+            f"{cfg['timestep']:g} s settles system '{name}' for {duration:.3g} s, shorter "
+            f"than {MIN_RELAX_FALL_TIMES:g} x its free fall from the insertion height "
+            f"({insert_height(cfg, name):.3g} cm: sqrt(2h/g) = {fall:.3g} s with gravity = "
+            f"{cfg['gravity']:g}){hint}: the vibration would start from falling disks; use "
+            f"relax.steps >= {need} (or a lower insert_height, a larger relax.pack_fraction)")
+    return problems
+
+
 #: The figure keys that name Γ values of the figure system.
 FIGURE_GAMMAS = ("U_t_gammas", "U_a_gammas", "c_t_gammas", "spacetime_gamma")
 
@@ -582,7 +711,10 @@ def layered_config(files: list[str | Path], overrides: dict[str, Any] | None) ->
     """
     raw: dict[str, Any] = {}
     for path in files:
-        loaded = yaml.safe_load(Path(path).read_text()) or {}
+        try:
+            loaded = read_config_file(path) or {}
+        except YamlError as err:
+            raise ConfigError([str(err)]) from None
         if not isinstance(loaded, dict):
             raise ConfigError([f"{path}: a config is a mapping of keys to values"])
         raw = _merge(raw, loaded)
@@ -592,6 +724,26 @@ def layered_config(files: list[str | Path], overrides: dict[str, Any] | None) ->
         raise ConfigError([f"{NO_SYSTEMS} (read: {names}"
                            f"{' and --config ' + ', '.join(overrides) if overrides else ''})"])
     return raw
+
+
+def _key_problems(node: Any, path: tuple = ()) -> list[str]:
+    """Keys that are not text (YAML reads ``true`` as a boolean, ``2024`` as a number):
+    a system name or a key must be a string."""
+    if isinstance(node, list):
+        return [p for i, v in enumerate(node) for p in _key_problems(v, (*path, i))]
+    if not isinstance(node, dict):
+        return []
+    problems = []
+    for key, value in node.items():
+        if not isinstance(key, str):
+            kind = {"bool": "boolean", "int": "number", "float": "number"}.get(
+                type(key).__name__, type(key).__name__)
+            problems.append(
+                f"config key {key!r} under {_key(path)} was read as a {kind}, not as text "
+                f"(a system name and every key must be text): quote it, e.g. "
+                f"'{str(key).lower() if isinstance(key, bool) else key}':")
+        problems += _key_problems(value, (*path, str(key)))
+    return problems
 
 
 def _get(node: Any, path: tuple) -> Any:
@@ -609,11 +761,17 @@ def load_config(source: dict[str, Any] | str | Path) -> dict[str, Any]:
         Listing every unknown key, wrong type, out-of-range or inconsistent value.
     """
     if isinstance(source, str | Path):
-        raw = yaml.safe_load(Path(source).read_text()) or {}
+        try:
+            raw = read_config_file(source) or {}
+        except YamlError as err:
+            raise ConfigError([str(err)]) from None
     else:
         raw = copy.deepcopy(dict(source))
     if not isinstance(raw, dict):
         raise ConfigError([f"a config is a mapping of keys to values, not {raw!r}"])
+    problems = _key_problems(raw)
+    if problems:
+        raise ConfigError(problems)
     texts: dict[tuple, str] = {}
     raw = _coerce_numbers(raw, schema(), (), texts)
     bad_numbers = _non_finite(raw)
@@ -638,9 +796,29 @@ def load_config(source: dict[str, Any] | str | Path) -> dict[str, Any]:
         except ValueError as err:
             raise ConfigError([f"config key 'accuracy' = {raw['accuracy']!r}: {err}"]) from err
     problems = _semantic_problems(raw)
+    if raw["accuracy"] is not None:
+        problems = [_via_accuracy(raw, p) if "timestep" in p else p for p in problems]
     if problems:
         raise ConfigError(problems)
     return raw
+
+
+def _via_accuracy(cfg: dict[str, Any], problem: str, front: Path = FRONT_PATH) -> str:
+    """A problem with the timestep that ``accuracy`` chose, said of ``accuracy`` with the
+    accuracies whose timestep resolves the shortest contact."""
+    import csv
+
+    with front.open() as fh:
+        rows = sorted((float(r["max_rel_err"]), float(r["dt"])) for r in csv.DictReader(fh))
+    need = cfg["guards"]["min_steps_per_contact"]
+    unusable = [err for err, dt in rows if shortest_contact(cfg) / dt < need]
+    valid = ""
+    if problem.startswith("config key 'timestep'") and unusable:
+        valid = (f"; use accuracy < {min(unusable):.3g} (larger accuracies choose a timestep "
+                 "that does not resolve the contacts)")
+    return (f"config key 'accuracy' = {cfg['accuracy']!r} chooses the measured timestep "
+            f"{cfg['timestep']:g} s (bench/results/timestep_front.csv), and then: "
+            f"{problem}{valid}")
 
 
 #: How a point of a sweep starts (systems.<name>.branches): from the relaxed pile, or
@@ -715,6 +893,24 @@ def find_point(cfg: dict[str, Any], system: str, seed: int, key: str) -> Point:
         if (pt.system, pt.seed, pt.key) == (system, int(seed), key):
             return pt
     raise KeyError(f"no point {system}/seed{seed}/{key} in the config")
+
+
+def point_index(pts: list[Point]) -> dict[tuple[str, int, str], Point]:
+    """{(system, seed, directory name): point} of ``pts``, for a lookup per job."""
+    return {(pt.system, pt.seed, pt.key): pt for pt in pts}
+
+
+def pile_priorities(cfg: dict[str, Any], pts: list[Point]
+                    ) -> tuple[dict[Point, int], dict[tuple[str, int], int]]:
+    """(each point's :func:`job_priority`, each (system, seed) pile's: one more than its
+    longest point, so that a pile is made before any point runs). One pass over ``pts``."""
+    steps = {f: round(cfg["vibrate"]["periods"] * round(1.0 / (f * cfg["timestep"])))
+             for f in {pt.f for pt in pts}}
+    point = {pt: job_priority(cfg, pt.system, steps[pt.f]) for pt in pts}
+    pile: dict[tuple[str, int], int] = {}
+    for pt, prio in point.items():
+        pile[pt.system, pt.seed] = max(pile.get((pt.system, pt.seed), 0), prio)
+    return point, {k: 1 + v for k, v in pile.items()}
 
 
 def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:

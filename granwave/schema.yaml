@@ -87,9 +87,13 @@ properties:
     default: {}
     properties:
       steps:
-        description: Steps of settling on the fixed plate (once per system and seed).
+        description: >
+          Steps of settling on the fixed plate (once per system and seed). Their time,
+          steps × timestep, must be at least 1.5 free falls from the insertion height, and
+          the pile is measured settled at the end (guards.settled_*), else the run stops.
         type: integer
         minimum: 1
+        maximum: 2147483647
         default: 1000000
       pack_fraction:
         description: >
@@ -195,6 +199,22 @@ properties:
         exclusiveMinimum: 0
         maximum: 1
         default: 0.75
+      settled_energy_fraction:
+        description: >
+          The relaxed pile is settled when its kinetic energy per disk is below this
+          fraction of <m> g <a> (lifting a mean disk by one mean radius) and no disk is
+          faster than settled_speed_fraction × sqrt(g <a>); otherwise the relax job fails
+          and no point is vibrated. Measured at the end of the relaxation: 1e-8 and 0.002
+          for the default pile, 5e-4 and 0.2 for the quick profile's, 3 and 3 for a pile
+          still falling (docs/model.md).
+        type: number
+        exclusiveMinimum: 0
+        default: 0.01
+      settled_speed_fraction:
+        description: The largest speed of a settled pile, in units of sqrt(g <a>).
+        type: number
+        exclusiveMinimum: 0
+        default: 0.5
   resources:
     type: object
     additionalProperties: false
@@ -238,7 +258,8 @@ properties:
       (Gamma, f) pair of its sweep.
     type: object
     minProperties: 1
-    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_-]*$"}
+    # a name is a folder name (results/<name>/…): a letter, then letters, digits, _ or -
+    propertyNames: {pattern: "^[A-Za-z][A-Za-z0-9_-]*$", maxLength: 64}
     additionalProperties:
       type: object
       additionalProperties: false
