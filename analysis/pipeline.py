@@ -54,11 +54,11 @@ import pandas as pd
 
 from analysis import events as ev
 from analysis import flight as fl
+from analysis import integrity, sweep, waves
 from analysis import steady as st
-from analysis import sweep, waves
 from analysis.fields import FIELD_NAMES, bin_edges, binned_fields
 from analysis.frames import frame_to_lab, series_to_lab
-from analysis.readers import iter_frames, read_series
+from analysis.readers import read_series
 from analysis.stats import VelocityAutocorrelation, above_floor, aligned_decay, half_life, pearson
 from decks.stages import read_json, write_json
 
@@ -108,8 +108,13 @@ class Snapshots:
 
 
 def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any],
-            last_step: float) -> Snapshots:
-    """Fields, landing-layer v_y and c(t) rows of every snapshot up to ``last_step``."""
+            last_step: float, expected: integrity.Expected) -> Snapshots:
+    """Fields, landing-layer v_y and c(t) rows of every snapshot up to ``last_step``.
+
+    Every frame of the dump is checked against ``expected`` as it is read, those after
+    ``last_step`` too (:func:`analysis.integrity.checked_frames`): the file is whole or
+    refused, whatever part of it is analysed.
+    """
     width, v0 = params["W"], params["peak_plate_speed"]
     n_bins, dx = bin_edges(width, opts["bin_width"])
     depth = 4.0 * params["particles"]["radius_mean"]  # two mean diameters
@@ -117,7 +122,8 @@ def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any],
                     / params["dump_every"]))
     acf, acf_fluct = VelocityAutocorrelation(lag), VelocityAutocorrelation(lag)
     steps, rows, bottom, mass = [], [], [], float("nan")
-    frames = (frame_to_lab(fr, params) for fr in iter_frames(run_dir / "dump.lammpstrj.gz"))
+    checked = integrity.checked_frames(run_dir / "dump.lammpstrj.gz", expected)
+    frames = (frame_to_lab(fr, params) for fr in checked)
     for fr in itertools.takewhile(lambda f: f.step <= last_step, frames):  # one in memory
         fields = binned_fields(fr.x, fr.y, fr.vx, fr.vy, fr.mass, width, opts["bin_width"],
                                radius=fr.radius, surface_quantile=opts["surface_quantile"])
@@ -130,6 +136,8 @@ def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any],
         b = np.floor(np.mod(fr.x, width) / dx).astype(int) % n_bins
         acf.add(fr.vx / v0)
         acf_fluct.add((fr.vx - fields["Vx"][b]) / v0)
+    for _ in checked:  # the frames past last_step: checked, not analysed
+        pass
     stacked = {name: np.array([r[name] for r in rows]).reshape(len(rows), n_bins)
                for name in (*FIELD_NAMES, "s")}
     return Snapshots(np.array(steps, int), stacked, np.array(bottom), acf, acf_fluct, mass)
@@ -320,13 +328,18 @@ def analyse_run(run_dir: Path, opts: dict[str, Any], until_periods: float | None
     run_dir = Path(run_dir)
     out_dir = Path(out_dir) if out_dir is not None else run_dir
     out_dir.mkdir(parents=True, exist_ok=True)
-    params = read_json(run_dir / "params.json")
+    params = integrity.read_run_json(run_dir / "params.json")
+    summary = run_dir / "summary.json"
+    expected = integrity.Expected.of(
+        params, integrity.read_run_json(summary) if summary.exists() else None)
     period, spp, gamma = 1.0 / params["f"], params["steps_per_period"], params["Gamma"]
-    s = series_to_lab(read_series(run_dir / "series.txt"), params)
+    series = read_series(run_dir / "series.txt")
+    integrity.check_series(run_dir / "series.txt", series, expected)  # the whole file
+    s = series_to_lab(series, params)
     if until_periods is not None:
         s = {k: v[s["step"] <= until_periods * spp] for k, v in s.items()}
     t, u = s["t"], s["U"] / params["peak_plate_speed"]
-    snaps = _stream(run_dir, params, opts, s["step"][-1])
+    snaps = _stream(run_dir, params, opts, s["step"][-1], expected)
     weight = snaps.mass * params["gravity"]  # M g (dyn)
     found = ev.collisions(t, s["p"], u, weight, gamma, period)
 

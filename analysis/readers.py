@@ -14,10 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
-from granwave.formats import DUMP_COLUMNS, SERIES_COLUMNS, DumpError, iter_tables
+from granwave.formats import DUMP_COLUMNS, SERIES_COLUMNS, DumpError, RunFileError, iter_tables
 
-__all__ = ["DUMP_COLUMNS", "SERIES_COLUMNS", "DumpError", "Frame", "iter_frames",
-           "iter_frames_mdanalysis", "iter_tables", "read_series"]
+__all__ = ["DUMP_COLUMNS", "SERIES_COLUMNS", "DumpError", "Frame", "RunFileError",
+           "frame_from_table", "iter_frames", "iter_frames_mdanalysis", "iter_tables",
+           "read_series"]
 
 
 @dataclass(frozen=True)
@@ -38,32 +39,73 @@ class Frame:
         return self.box[1] - self.box[0]
 
 
+def _series_damage(path: str | Path) -> str:
+    """Where and how a series that ``np.loadtxt`` refused is damaged (the error path only)."""
+    with open(path, "rb") as fh:
+        row = 0
+        for number, line in enumerate(fh, start=1):
+            if line.startswith(b"#") or not line.strip():
+                continue
+            row += 1
+            fields = line.split()
+            try:
+                [float(v) for v in fields]
+            except ValueError:
+                return f"line {number} (row {row}) is not numbers: {line[:60]!r}"
+            if len(fields) != len(SERIES_COLUMNS):
+                cut = "" if line.endswith(b"\n") else ", with no newline: the file is cut"
+                return (f"line {number} (row {row}) has {len(fields)} numbers, expected "
+                        f"{len(SERIES_COLUMNS)} ({' '.join(SERIES_COLUMNS)}){cut}")
+    return "unreadable"
+
+
 def read_series(path: str | Path) -> dict[str, np.ndarray]:
     """The vibrate deck's time series as {column: array}; see ``SERIES_COLUMNS`` for units.
 
     ``t`` (s), ``U`` and ``Vy`` (cm/s), ``p`` (dyn), ``y_plate`` (cm), ``v_plate`` (cm/s),
     ``com_x``/``com_y`` (cm), ``ke``/``erot`` (erg), ``plate_overlap`` (deepest overlap with
-    the plate as a fraction of that disk's radius).
+    the plate as a fraction of that disk's radius). A file that is not such a table (a row
+    of other length, a last line cut: no newline at the end) raises :class:`RunFileError`.
     """
-    data = np.loadtxt(path, comments="#", ndmin=2)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # "input contained no data": refused below
+            data = np.loadtxt(path, comments="#", ndmin=2)
+    except ValueError as err:
+        raise RunFileError(path, f"damaged: {_series_damage(path)}") from err
+    if data.size == 0:
+        raise RunFileError(path, "damaged: no rows")
     if data.shape[1] != len(SERIES_COLUMNS):
-        raise ValueError(f"{path}: {data.shape[1]} columns, expected {len(SERIES_COLUMNS)}")
+        raise RunFileError(path, f"damaged: {data.shape[1]} columns, expected "
+                                 f"{len(SERIES_COLUMNS)} ({' '.join(SERIES_COLUMNS)})")
+    with open(path, "rb") as fh:
+        fh.seek(-1, 2)
+        if fh.read(1) != b"\n":
+            raise RunFileError(path, f"damaged: its last line (row {len(data)}, step "
+                                     f"{data[-1, 0]:.0f}) has no newline: the file is cut")
     return {name: data[:, i] for i, name in enumerate(SERIES_COLUMNS)}
 
 
-def _frame(step: int, box: list[float], table: np.ndarray) -> Frame:
+def frame_from_table(step: int, box: list[float], table: np.ndarray) -> Frame:
+    """The :class:`Frame` of one dump table (columns ``DUMP_COLUMNS``), atoms sorted by id."""
     table = table[np.argsort(table[:, 0], kind="stable")]
     col = {name: table[:, i] for i, name in enumerate(DUMP_COLUMNS)}
     return Frame(step, (box[0], box[1], box[2], box[3]), col["radius"], col["mass"],
                  col["x"], col["y"], col["vx"], col["vy"])
 
 
-def iter_frames(path: str | Path) -> Iterator[Frame]:
-    """Stream the frames of a dump written by the vibrate deck (see :func:`iter_tables`)."""
-    for step, box, names, table in iter_tables(path):
-        if names != DUMP_COLUMNS:
-            raise DumpError(f"{path}: dump columns {names}, expected {DUMP_COLUMNS}")
-        yield _frame(step, box, table)
+def check_columns(path: str | Path, names: tuple[str, ...]) -> None:
+    if names != DUMP_COLUMNS:
+        raise DumpError(path, f"dump columns {' '.join(names)}, expected "
+                              f"{' '.join(DUMP_COLUMNS)}")
+
+
+def iter_frames(path: str | Path, complete: bool = False) -> Iterator[Frame]:
+    """Stream the frames of a dump written by the vibrate deck (see :func:`iter_tables`;
+    ``complete``: a finished run's dump, where a cut last frame is an error)."""
+    for step, box, names, table in iter_tables(path, complete):
+        check_columns(path, names)
+        yield frame_from_table(step, box, table)
 
 
 def iter_frames_mdanalysis(path: str | Path) -> Iterator[Frame]:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import gzip
 import warnings
+import zlib
 from collections.abc import Iterator
 from pathlib import Path
 from typing import IO
@@ -27,38 +28,111 @@ SERIES_COLUMNS = (
 DUMP_COLUMNS = ("id", "radius", "mass", "x", "y", "z", "vx", "vy", "vz")
 
 
-class DumpError(ValueError):
+def recompute_hint(path: str | Path) -> str:
+    """How to recompute a damaged output of a run: the run folder is the file's folder."""
+    folder = Path(path).parent
+    return (f"to recompute it, remove the run folder (rm -r {folder}) and run snakemake "
+            f"again")
+
+
+class RunFileError(ValueError):
+    """A run's output file that is damaged or incomplete, or holds impossible values.
+
+    The message names the file, says what was found where (frame step, row) against what
+    was expected, and how to recompute the run (:func:`recompute_hint`).
+    """
+
+    def __init__(self, path: str | Path, problem: str) -> None:
+        self.path, self.problem = Path(path), problem
+        super().__init__(f"{path}: {problem}; {recompute_hint(path)}")
+
+    def __reduce__(self):  # picklable with the two-argument constructor
+        return type(self), (self.path, self.problem)
+
+
+class DumpError(RunFileError):
     """A dump that cannot be read as the vibrate deck writes it."""
 
 
-def iter_tables(path: str | Path) -> Iterator[tuple[int, list[float], tuple[str, ...], np.ndarray]]:
+def _read_lines(fh: IO[bytes], n: int, path: str | Path) -> tuple[list[bytes], str]:
+    """Up to ``n`` lines, and why the file ended on the way: "" (it did not), "end" (before
+    the first), or why the text stops short: after a whole line, inside one (no newline), or
+    (gzip) where the stream stops before its end-of-stream marker (a killed engine, a cut
+    copy; the lines it cut are lost). Compressed data that cannot be decompressed (bytes
+    after the stream, a bad CRC, a corrupt block) raises :class:`DumpError`."""
+    lines: list[bytes] = []
+    try:
+        for _ in range(n):
+            line = fh.readline()
+            if not line.endswith(b"\n"):
+                if line:
+                    return [*lines, line], "its last line is cut"
+                return lines, "the text stops mid-frame" if lines else "end"
+            lines.append(line)
+    except EOFError:
+        return lines, "the gzip stream stops before its end-of-stream marker"
+    except (gzip.BadGzipFile, zlib.error) as err:
+        raise DumpError(path, f"damaged: its gzip data cannot be decompressed ({err}): bytes "
+                              f"after the end of the stream, or corrupt ones") from err
+    return lines, ""
+
+
+def _after(step: int | None) -> str:
+    return f" (after the frame at step {step})" if step is not None else ""
+
+
+def iter_tables(path: str | Path, complete: bool = False,
+                ) -> Iterator[tuple[int, list[float], tuple[str, ...], np.ndarray]]:
     """Stream (step, [xlo, xhi, ylo, yhi], column names, table) from a LAMMPS text dump.
 
-    Plain or gzip. A truncated last frame (a killed run) is dropped with a warning; a
-    malformed frame anywhere else raises :class:`DumpError`.
+    Plain or gzip. A dump that ends inside a frame, or (gzip) without its end-of-stream
+    marker, is what a killed engine leaves: by default (a resumed run cutting back its
+    partial dump, :func:`decks.stages._truncate_outputs`) that last frame is dropped with a
+    warning; with ``complete`` (a finished run's dump, read by the analysis) it is damage
+    and raises :class:`DumpError`. A malformed frame anywhere else, or gzip data that
+    cannot be decompressed, raises :class:`DumpError` either way.
     """
     opener = gzip.open if str(path).endswith(".gz") else open
     with opener(path, "rb") as fh:
+        frames, last = 0, None
         while True:
-            head = [fh.readline() for _ in range(9)]
-            if not head[0]:
-                return
+            head, ended = _read_lines(fh, 9, path)
+            if ended == "end":
+                return  # after a whole frame
+            step = None
             try:
                 if head[0].strip() != b"ITEM: TIMESTEP":
-                    raise DumpError(f"{path}: expected 'ITEM: TIMESTEP', got {head[0][:40]!r}")
+                    raise DumpError(path, f"damaged: frame {frames + 1}{_after(last)} starts "
+                                          f"with {head[0][:40]!r}, expected 'ITEM: "
+                                          f"TIMESTEP'")
                 step = int(head[1])
                 n = int(head[3])
                 box = [float(v) for ln in head[5:7] for v in ln.split()[:2]]
                 names = tuple(head[8].decode().split()[2:])
-                block = b"".join(fh.readline() for _ in range(n))
-                table = np.array(block.split(), dtype=float)
+                block, ended = _read_lines(fh, n, path)
+                table = np.array(b"".join(block).split(), dtype=float)
                 if table.size != n * len(names):
-                    raise DumpError(f"{path}: frame at step {step} is truncated")
-            except (ValueError, IndexError, EOFError, gzip.BadGzipFile) as err:
-                if fh.peek(1):
-                    raise DumpError(f"{path}: malformed frame: {err}") from err
-                warnings.warn(f"{path}: dropped a truncated last frame ({err})", stacklevel=2)
+                    raise DumpError(path, f"damaged: the frame at step {step} has "
+                                          f"{table.size} numbers, expected {n} atoms x "
+                                          f"{len(names)} columns = {n * len(names)}")
+            except (ValueError, IndexError) as err:
+                if not ended:
+                    if isinstance(err, DumpError):
+                        raise
+                    raise DumpError(path, f"damaged: malformed frame {frames + 1}"
+                                          f"{_after(last)}: {err}") from err
+            if ended:
+                why = "the text stops mid-frame" if ended == "end" else ended
+                where = (f"the frame at step {step}" if step is not None else
+                         f"frame {frames + 1}{_after(last)}")
+                problem = (f"damaged: the file ends inside {where}: {why}; {frames} whole "
+                           f"frames before it")
+                if complete:
+                    raise DumpError(path, problem)
+                warnings.warn(f"{path}: dropped a truncated last frame ({problem})",
+                              stacklevel=2)
                 return
+            frames, last = frames + 1, step
             yield step, box, names, table.reshape(n, len(names))
 
 
