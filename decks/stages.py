@@ -113,13 +113,14 @@ def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, A
 
 def last_thermo(text: str) -> dict[str, float]:
     """The last thermo row of an engine log as {column: value} (the relax deck's ``Step
-    Time Atoms c_ke c_rot c_vmax``)."""
+    Time Atoms c_ke c_rot c_vmax``; LIGGGHTS prints the names without ``c_``, and so are
+    they returned: Step, Time, Atoms, ke, rot, vmax)."""
     names: list[str] = []
     row: dict[str, float] = {}
     for line in text.splitlines():
         words = line.split()
         if words[:1] == ["Step"]:
-            names = words
+            names = [w.removeprefix("c_") for w in words]
         elif names and len(words) == len(names):
             try:
                 row = dict(zip(names, map(float, words), strict=True))
@@ -133,8 +134,8 @@ def settledness(thermo: dict[str, float], params: dict[str, Any]) -> dict[str, A
     sqrt(g <a>)) at the relaxation's end, against ``guards.settled_*``."""
     p, g = params["particles"], params["gravity"]
     mass = mean_disk_area(p) * p["areal_density"]
-    energy = thermo.get("c_ke", float("nan")) / params["N"] / (mass * g * p["radius_mean"])
-    speed = thermo.get("c_vmax", float("nan")) / math.sqrt(g * p["radius_mean"])
+    energy = thermo.get("ke", float("nan")) / params["N"] / (mass * g * p["radius_mean"])
+    speed = thermo.get("vmax", float("nan")) / math.sqrt(g * p["radius_mean"])
     limits = params["guards"]
     return {"t": thermo.get("Time", float("nan")), "ke_per_disk_over_mga": energy,
             "vmax_over_sqrt_ga": speed, "settled": bool(

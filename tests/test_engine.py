@@ -127,7 +127,7 @@ def test_sunk_disk_and_blow_up_are_detected(tiny_cfg):
 
 @pytest.mark.parametrize("engine", ENGINES)
 def test_paths_with_spaces(tmp_path, engine):
-    cfg = load_config(tiny_config(engine={"name": engine}, relax={"steps": 20000},
+    cfg = load_config(tiny_config(engine={"name": engine}, relax={"steps": 200000},
                                   vibrate={"periods": 0.1}))
     d = tmp_path / "my runs" / "pile one"
     d.mkdir(parents=True)

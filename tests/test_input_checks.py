@@ -254,11 +254,12 @@ def test_last_thermo_row_and_settledness():
     log = ("Step Time Atoms c_ke c_rot c_vmax\n0 0 40 0 0 0\n"
            "1000 0.1 40 2.5e-4 1e-5 0.03\nLoop time of 1.2 on 1 procs for 1000 steps\n")
     row = stages.last_thermo(log)
-    assert row == {"Step": 1000, "Time": 0.1, "Atoms": 40, "c_ke": 2.5e-4, "c_rot": 1e-5,
-                   "c_vmax": 0.03}
+    assert row == {"Step": 1000, "Time": 0.1, "Atoms": 40, "ke": 2.5e-4, "rot": 1e-5,
+                   "vmax": 0.03}
+    assert stages.last_thermo(log.replace("c_", "")) == row  # LIGGGHTS' header
     params = relax_params(load_config(tiny_config()), "tiny", 1)
     assert stages.settledness(row, params)["settled"]
-    falling = stages.settledness({**row, "c_ke": 2000.0, "c_vmax": 29.0}, params)
+    falling = stages.settledness({**row, "ke": 2000.0, "vmax": 29.0}, params)
     assert not falling["settled"] and falling["vmax_over_sqrt_ga"] > 2
 
 

@@ -23,7 +23,7 @@ def test_series_p_is_the_walls_force(tmp_path, engine, frame):
     if engine == "liggghts" and frame == "lab":
         pytest.skip("LIGGGHTS runs in the plate frame only")
     cfg = load_config(tiny_config(engine={"name": engine, "frame": frame},
-                                  relax={"steps": 100_000}, vibrate={"periods": 0.5}))
+                                  relax={"steps": 200_000}, vibrate={"periods": 0.5}))
     pile = relax_params(cfg, "tiny", 1)
     stages.pack(pile, tmp_path / "pack.data", tmp_path / "pack.json")
     stages.relax(pile, tmp_path / "pack.data", tmp_path / "relax")

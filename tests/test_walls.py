@@ -162,7 +162,7 @@ def test_walled_pile_relaxes_and_vibrates(engine, tmp_path):
     (x is fixed, so one that passed a wall would be), and every disk stays inside."""
     system = {"W": 1.0, "N": 10, "Gamma": [3.0], "f": [10.0], "walls": "frictional"}
     cfg = load_config(tiny_config(systems={"tiny": system}, engine={"name": engine},
-                                  relax={"steps": 60000}, vibrate={"periods": 0.5}))
+                                  relax={"steps": 150000}, vibrate={"periods": 0.5}))
     params = relax_params(cfg, "tiny", 1)
     stages.pack(params, tmp_path / "pack.data", tmp_path / "pack.json")
     stages.relax(params, tmp_path / "pack.data", tmp_path / "relax")
