@@ -217,10 +217,14 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
     return fig
 
 
-def _width(run: Path) -> float:
+def _params(run: Path) -> dict[str, Any]:
     import json
 
-    return float(json.loads((run / "params.json").read_text())["W"])
+    return json.loads((run / "params.json").read_text())
+
+
+def _width(run: Path) -> float:
+    return float(_params(run)["W"])
 
 
 def fig_tube(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
@@ -236,10 +240,17 @@ def fig_tube(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fi
     f0 = float(rows["f"].min()) if len(rows) else 10.0
     grid = np.round(np.arange(max(1.2, gammas.min() - 0.2 if gammas.size else 1.5),
                               (gammas.max() if gammas.size else 5.0) + 0.21, 0.02), 3)
-    e_pw = physics.restitution(1.0e7, 1.0e4, float(physics.disk_mass(0.1, 5.0)))
+    # the ball's law and g are the tube runs' own (a mean disk on the plate)
+    runs = [run_dir(results, name, r) for _, r in rows.iterrows()]
+    law = _params(runs[0]) if runs else {
+        "contact": {"k_n": 1.0e7, "gamma_n": 1.0e4}, "gravity": 981.0,
+        "particles": {"radius_mean": 0.1, "areal_density": 5.0}}
+    p = law["particles"]
+    e_pw = physics.restitution(law["contact"]["k_n"], law["contact"]["gamma_n"],
+                               float(physics.disk_mass(p["radius_mean"], p["areal_density"])))
     for e, colour in ((e_pw, "0.45"), (0.0, "0.75")):
         pts = [(g, d) for g in grid
-               for d in fl.exact_flights(float(g), e, f0, 981.0, 16).duration * f0]
+               for d in fl.exact_flights(float(g), e, f0, law["gravity"], 16).duration * f0]
         if pts:
             a = np.array(pts)
             ax.plot(a[:, 0], a[:, 1], ".", ms=1.5, color=colour,

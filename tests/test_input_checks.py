@@ -281,3 +281,29 @@ def test_a_settled_relaxation_records_its_measure(relaxed):
     assert summary["settled"]["settled"]
     assert summary["settled"]["vmax_over_sqrt_ga"] < 0.5
 
+
+
+def test_the_tube_figure_draws_the_ball_of_the_runs_own_law(tmp_path):
+    """Fig. 12's exact ball uses the tube runs' contact law, not the default's (flight/T
+    against Γ is independent of g; e_pw follows k_n, gamma_n and the disk's mass)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import pandas as pd
+
+    from analysis import sweep_figures
+
+    table = pd.DataFrame({"system": ["tube"], "seed": [1], "Gamma": [3.0], "f": [10.0],
+                          "branch": ["independent"]})
+    run = tmp_path / "tube" / "seed1" / "G3_f10"
+    run.mkdir(parents=True)
+    pd.DataFrame({"flight_over_T": [0.5]}).to_csv(run / "flights.csv", index=False)
+    lines = {}
+    for damping in (1.0e4, 2.0e3):
+        params = {"contact": {"k_n": 1.0e7, "gamma_n": damping}, "gravity": 981.0, "W": 1.0,
+                  "particles": {"radius_mean": 0.1, "areal_density": 5.0}}
+        (run / "params.json").write_text(json.dumps(params))
+        fig = sweep_figures.fig_tube(tmp_path, {"tube_system": "tube"}, table)
+        lines[damping] = fig.axes[0].lines[0]
+    assert lines[1.0e4].get_label() != lines[2.0e3].get_label()  # "exact ball, e = …"
+    assert "0.080" in lines[1.0e4].get_label()
