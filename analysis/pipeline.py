@@ -60,7 +60,7 @@ from analysis.fields import FIELD_NAMES, bin_edges, binned_fields
 from analysis.frames import frame_to_lab, series_to_lab
 from analysis.readers import read_series
 from analysis.stats import VelocityAutocorrelation, above_floor, aligned_decay, half_life, pearson
-from decks.stages import read_json, write_json
+from granwave.formats import read_json, write_json
 
 #: Fewer bins than this make the field correlations meaningless (the narrow tube has
 #: 2–3): they are then NaN; the wave state needs waves.MIN_BINS, else "undetermined".

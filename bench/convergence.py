@@ -33,6 +33,7 @@ from analysis.pipeline import analyse_run  # noqa: E402
 from bench.common import write_results  # noqa: E402
 from decks import stages  # noqa: E402
 from granwave.config import Point, load_config, relax_params, vibrate_params  # noqa: E402
+from granwave.formats import read_json, write_json  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "out" / "convergence"
 GAMMAS = (2.0, 3.0, 4.0)
@@ -107,14 +108,14 @@ def analyse_cut(seed: int, gamma: float, periods: int) -> dict:
     code = sorted((Path(__file__).resolve().parent.parent / "analysis").glob("*.py"))
     stamp = f"{(run / 'summary.json').stat().st_mtime}:" + hashlib.sha1(
         b"".join(p.read_bytes() for p in [Path(__file__).resolve(), *code])).hexdigest()
-    if cached.exists() and stages.read_json(cached).get("stamp") == stamp:
-        obs = stages.read_json(cached)
+    if cached.exists() and read_json(cached).get("stamp") == stamp:
+        obs = read_json(cached)
     else:
         with tempfile.TemporaryDirectory() as tmp:
             obs = analyse_run(run, config()["analysis"], until_periods=periods,
                               out_dir=Path(tmp))
         CACHE.mkdir(parents=True, exist_ok=True)
-        stages.write_json(cached, {**obs, "stamp": stamp})
+        write_json(cached, {**obs, "stamp": stamp})
     return {"seed": seed, "Gamma": gamma, "periods": periods,
             **{k: obs.get(k, np.nan) for k in (*OBSERVABLES, *CONTEXT)}}
 

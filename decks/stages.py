@@ -7,7 +7,6 @@ directory with a summary is complete, one without is not.
 from __future__ import annotations
 
 import gzip
-import json
 import math
 import os
 import shutil
@@ -21,7 +20,13 @@ from decks import pack as packing
 from decks.engine import EngineError, EngineInterrupted, mark_incomplete, run_engine
 from decks.render import render
 from granwave.config import mean_disk_area
-from granwave.formats import SERIES_COLUMNS, iter_tables, write_dump_frame
+from granwave.formats import (
+    SERIES_COLUMNS,
+    iter_tables,
+    read_json,
+    write_dump_frame,
+    write_json,
+)
 
 #: Steps between checks of the blow-up guard.
 GUARD_EVERY = 1000
@@ -31,17 +36,6 @@ DECKS = {
     "liggghts": {"relax": "liggghts/relax.lig.j2", "vibrate": "liggghts/vibrate.lig.j2",
                  "suffix": ".lig"},
 }
-
-
-def write_json(path: Path, payload: dict[str, Any]) -> None:
-    """Write ``payload`` as indented JSON (atomically: a reader never sees half a file)."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(json.dumps(payload, indent=2, sort_keys=True) + "\n")
-    tmp.replace(path)
-
-
-def read_json(path: Path) -> dict[str, Any]:
-    return json.loads(Path(path).read_text())
 
 
 def _gzip(src: Path, dst: Path) -> None:

@@ -1,20 +1,48 @@
-"""The run's file formats: the vibrate deck's time series and its per-atom text dumps.
+"""The run's files: their names, the vibrate deck's time series and per-atom text dumps,
+and the JSON records.
 
-Written by the engine (templates/vibrate.lmp.j2, templates/liggghts/vibrate.lig.j2), read
-by the analysis (analysis/readers.py) and cut back by a resumed run (decks/stages.py):
-the layout of each file is stated once, here.
+Written by the engine (templates/vibrate.lmp.j2, templates/liggghts/vibrate.lig.j2) and the
+stages (decks/stages.py), read by the analysis (analysis/readers.py) and the figures, cut
+back by a resumed run (decks/stages.py): each file's name and layout is stated once, here.
+Where a run's folder is: granwave/runs.py.
 """
 
 from __future__ import annotations
 
 import gzip
+import json
 import warnings
 import zlib
 from collections.abc import Iterator
 from pathlib import Path
-from typing import IO
+from typing import IO, Any
 
 import numpy as np
+
+# ---- the files of a pile (results/<system>/seed<seed>/) and of a vibrated run ----
+PACK_DATA, PACK_META = "pack.data", "pack.json"
+RELAX_DIR, RELAX_RESTART, RELAX_SUMMARY = "relax", "relax.restart", "relax.json"
+#: The vibrate stage's products; SUMMARY is written last, the run's mark of completion.
+PARAMS, SERIES, DUMP, FINAL, SUMMARY = (
+    "params.json", "series.txt", "dump.lammpstrj.gz", "final.restart", "summary.json")
+#: The per-run analysis's outputs (analysis/pipeline.py writes them, the figures read them).
+OBSERVABLES, U_P, U_A, C_T, FIELDS, R_TABLE, FLIGHTS = (
+    "observables.json", "U_p.csv", "U_a.csv", "c_t.csv", "fields.npz", "r_table.csv",
+    "flights.csv")
+
+
+def write_json(path: Path, payload: dict[str, Any]) -> None:
+    """Write ``payload`` as indented JSON (atomically: a reader never sees half a file)."""
+    path = Path(path)
+    tmp = path.with_name(path.name + ".tmp")
+    tmp.write_text(json.dumps(payload, indent=2, sort_keys=True) + "\n")
+    tmp.replace(path)
+
+
+def read_json(path: Path) -> dict[str, Any]:
+    """The JSON record at ``path``."""
+    return json.loads(Path(path).read_text())
+
 
 #: Columns of the vibrate deck's time series file, in order (see templates/vibrate.lmp.j2):
 #: step, t (s), U and Vy (cm/s), p (dyn), y_plate (cm), v_plate (cm/s), com_x and com_y

@@ -17,8 +17,7 @@ import pytest
 
 from analysis.pipeline import RUN_OUTPUTS, analyse_run
 from decks import stages
-from decks.stages import read_json
-from granwave.formats import DumpError, RunFileError, iter_tables
+from granwave.formats import DumpError, RunFileError, iter_tables, read_json
 
 DUMP, SERIES = "dump.lammpstrj.gz", "series.txt"
 FRAME = "ITEM: TIMESTEP\n"
