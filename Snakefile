@@ -6,14 +6,23 @@ import sys
 import warnings
 from pathlib import Path
 
-from granwave.config import (
-    ConfigError, cores_warning, layered_config, load_config, pile_priorities, point_index,
-    points, previous_point, relax_params, runtime_minutes, vibrate_params,
+from granwave.config import ConfigError, layered_config, load_config
+from granwave.plan import (
+    cores_warning,
+    pile_priorities,
+    point_index,
+    points,
+    previous_point,
+    relax_params,
+    runtime_minutes,
+    vibrate_params,
 )
+from granwave import formats as F
+from granwave import runs
 from granwave.preflight import check_writable
 from granwave.yamlio import config_entries, duplicate_overrides
 from decks import stages
-from analysis import figures, pipeline
+from analysis import figure_registry, pipeline
 
 # `--configfile X` replaces config.yaml instead of being merged into it, so a profile
 # never inherits systems it does not name; `--config key=value` overrides are laid on top
@@ -24,9 +33,10 @@ CFG = load_config(layered_config(  # raises ConfigError naming each bad key befo
     workflow.overwrite_configfiles or ["config.yaml"], dict(workflow.config_settings.config)))
 POINTS = points(CFG)
 POINT = point_index(POINTS)  # {(system, seed, key): point}: one lookup per job, not a scan
-RUN = "results/{system}/seed{seed}/{point}"
-SKIPPED = figures.skipped(CFG)  # figures with nothing to show: {stem: why}
-FIGURES = figures.figure_files("figures", SKIPPED)
+RUN = f"results/{runs.RUN}"  # a point's folder (granwave/runs.py)
+PILE = f"results/{runs.PILE}"
+SKIPPED = figure_registry.skipped(CFG)  # figures with nothing to show: {stem: why}
+FIGURES = figure_registry.figure_files("figures", SKIPPED)
 if workflow.is_main_process:  # job processes parse this file again: warn once
     for stem, why in SKIPPED.items():
         print(f"granwave: figure {stem} skipped: {why}", file=sys.stderr)
@@ -34,9 +44,9 @@ if workflow.is_main_process:  # job processes parse this file again: warn once
         print(message, file=sys.stderr)
 
 wildcard_constraints:
-    system=r"[A-Za-z][A-Za-z0-9_-]*",
-    seed=r"\d+",
-    point=r"G[^_/]+_f[^_/]+(_up|_down)?",
+    system=runs.SYSTEM_PATTERN,
+    seed=runs.SEED_PATTERN,
+    point=runs.POINT_PATTERN,
 
 
 def logged(path, func, *args):
@@ -50,7 +60,7 @@ def logged(path, func, *args):
 
 
 def run_dir(pt):
-    return RUN.format(system=pt.system, seed=pt.seed, point=pt.key)
+    return str(runs.run_dir(Path("results"), pt.system, pt.seed, pt.key))
 
 
 if workflow.is_main_process:  # before any job: Snakemake's own OSError is a traceback
@@ -66,8 +76,8 @@ def start_state(w):
     previous point's final state."""
     prev = previous_point(CFG, point_of(w))
     if prev is None:
-        return f"results/{w.system}/seed{w.seed}/relax/relax.restart"
-    return f"{run_dir(prev)}/final.restart"
+        return str(runs.pile_dir(Path("results"), w.system, w.seed) / F.RELAX_DIR / F.RELAX_RESTART)
+    return f"{run_dir(prev)}/{F.FINAL}"
 
 
 # what a scheduler is asked for (profiles/slurm); estimated from the measured engine cost
@@ -111,10 +121,10 @@ rule all:
 
 rule pack:
     output:
-        data="results/{system}/seed{seed}/pack.data",
-        meta="results/{system}/seed{seed}/pack.json",
+        data=f"{PILE}/{F.PACK_DATA}",
+        meta=f"{PILE}/{F.PACK_META}",
     log:
-        "results/{system}/seed{seed}/pack.log",
+        f"{PILE}/pack.log",
     params:
         p=lambda w: relax_params(CFG, w.system, int(w.seed)),
     priority: pile_priority
@@ -124,12 +134,12 @@ rule pack:
 
 rule relax:
     input:
-        "results/{system}/seed{seed}/pack.data",
+        f"{PILE}/{F.PACK_DATA}",
     output:
-        restart="results/{system}/seed{seed}/relax/relax.restart",
-        summary="results/{system}/seed{seed}/relax/relax.json",
+        restart=f"{PILE}/{F.RELAX_DIR}/{F.RELAX_RESTART}",
+        summary=f"{PILE}/{F.RELAX_DIR}/{F.RELAX_SUMMARY}",
     log:
-        "results/{system}/seed{seed}/relax/relax.log",
+        f"{PILE}/{F.RELAX_DIR}/relax.log",
     params:
         p=lambda w: relax_params(CFG, w.system, int(w.seed)),
     threads: CFG["engine"]["mpi_ranks"]
@@ -145,11 +155,11 @@ rule vibrate:
     input:
         start_state,
     output:
-        series=f"{RUN}/series.txt",
-        final=f"{RUN}/final.restart",
-        dump=f"{RUN}/dump.lammpstrj.gz",
-        params=f"{RUN}/params.json",
-        summary=f"{RUN}/summary.json",
+        series=f"{RUN}/{F.SERIES}",
+        final=f"{RUN}/{F.FINAL}",
+        dump=f"{RUN}/{F.DUMP}",
+        params=f"{RUN}/{F.PARAMS}",
+        summary=f"{RUN}/{F.SUMMARY}",
     log:
         f"{RUN}/log.lammps",
     params:
@@ -179,7 +189,7 @@ rule analyse:
 
 rule aggregate:
     input:
-        [f"{run_dir(pt)}/observables.json" for pt in POINTS],
+        [f"{run_dir(pt)}/{F.OBSERVABLES}" for pt in POINTS],
     output:
         table=report("results/aggregate.csv", category="Tables"),
         corr=report("results/correlations.csv", category="Tables"),
@@ -203,5 +213,5 @@ rule figures:
     params:
         fig={**CFG["figures"], "analysis": CFG["analysis"]},
     run:
-        logged(log[0], figures.draw_all, Path(input.table), Path("results"), Path("figures"),
+        logged(log[0], figure_registry.draw_all, Path(input.table), Path("results"), Path("figures"),
                params.fig, SKIPPED)

@@ -1,14 +1,13 @@
 """The paper's figures, drawn from the per-run files and the aggregate table.
 
 Which Γ values feed which figure is config (``figures:`` in config.yaml, filled from the
-sweep where left out: granwave.config), not code; :func:`skipped` names the figures a
-config leaves with nothing to show.
+sweep where left out: granwave.figure_choices), not code. Which figures exist, which a
+config skips and how they are drawn: analysis/figure_registry.py.
 """
 
 from __future__ import annotations
 
 import json
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,20 +18,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from analysis import sweep_figures as sf  # noqa: E402
-from analysis.fields import FIELD_NAMES, bin_edges  # noqa: E402
-from analysis.pipeline import MIN_BINS, ensemble  # noqa: E402
-from granwave.config import point_key  # noqa: E402
+from analysis.fields import FIELD_NAMES  # noqa: E402
+from analysis.pipeline import ensemble  # noqa: E402
+from granwave import formats  # noqa: E402
+from granwave.runs import table_run_dir  # noqa: E402
 
 FIELD_LABELS = {"Vx": "V_x", "Vy": "V_y", "m": "m", "h": "h",
                 "dVx": "∂xV_x", "dVy": "∂xV_y", "dm": "∂xm", "dh": "∂xh"}
-
-
-def _save(fig: plt.Figure, folder: Path, stem: str) -> None:
-    folder.mkdir(parents=True, exist_ok=True)
-    for ext in ("pdf", "png"):
-        fig.savefig(folder / f"{stem}.{ext}", dpi=150, bbox_inches="tight")
-    plt.close(fig)
 
 
 def _independent(table: pd.DataFrame) -> pd.DataFrame:
@@ -40,19 +32,11 @@ def _independent(table: pd.DataFrame) -> pd.DataFrame:
     return table[table["branch"] == "independent"] if "branch" in table else table
 
 
-def run_dir(results: Path, system: str, row: pd.Series) -> Path:
-    """Run directory of an aggregate-table row of ``system``."""
-    branch = row.get("branch", "independent")
-    key = point_key(float(row["Gamma"]), float(row["f"]))
-    key = key if branch == "independent" or pd.isna(branch) else f"{key}_{branch}"
-    return results / system / f"seed{int(row['seed'])}" / key
-
-
 def _run(results: Path, opts: dict[str, Any], table: pd.DataFrame, gamma: float) -> Path:
     """Run directory of ``gamma`` in the figure system (lowest seed, first f)."""
     rows = _independent(table)
     rows = rows[(rows["system"] == opts["system"]) & np.isclose(rows["Gamma"], gamma)]
-    return run_dir(results, opts["system"], rows.sort_values(["seed", "f"]).iloc[0])
+    return table_run_dir(results, opts["system"], rows.sort_values(["seed", "f"]).iloc[0])
 
 
 def _by_gamma(table: pd.DataFrame, opts: dict[str, Any]) -> pd.DataFrame:
@@ -72,7 +56,7 @@ def _by_gamma(table: pd.DataFrame, opts: dict[str, Any]) -> pd.DataFrame:
 
 def _transient(run: Path) -> tuple[float, str]:
     """The run's transient (periods; NaN if it has no steady part) and why not."""
-    obs = json.loads((run / "observables.json").read_text())
+    obs = json.loads((run / formats.OBSERVABLES).read_text())
     return float(obs["transient_over_T"]), obs.get("steady_reason", "")
 
 
@@ -84,7 +68,7 @@ def fig_u_t(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fig
     offset = 0.0
     for gamma in opts["U_t_gammas"]:
         run = _run(results, opts, table, gamma)
-        d = pd.read_csv(run / "U_p.csv")
+        d = pd.read_csv(run / formats.U_P)
         d = d[d["t_over_T"] <= opts["periods_shown"]]
         transient, reason = _transient(run)
         note = f"transient {transient:.1f} T" if np.isfinite(transient) else reason[:30]
@@ -113,7 +97,7 @@ def fig_spacetime(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> p
     """Fig. 2: V_x(x, t)/(2πAf) as a space–time image; the transient's end dashed."""
     gamma = opts["spacetime_gamma"]
     run = _run(results, opts, table, gamma)
-    d = np.load(run / "fields.npz")
+    d = np.load(run / formats.FIELDS)
     fig, ax = plt.subplots(figsize=(6.5, 5))
     lim = float(np.nanpercentile(np.abs(d["Vx"]), 99)) or 1.0
     dx = float(d["x"][1] - d["x"][0]) if d["x"].size > 1 else 1.0
@@ -139,8 +123,8 @@ def fig_u_a(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fig
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
     for gamma in opts["U_a_gammas"]:
         run = _run(results, opts, table, gamma)
-        d = pd.read_csv(run / "U_a.csv")
-        obs = json.loads((run / "observables.json").read_text())
+        d = pd.read_csv(run / formats.U_A)
+        obs = json.loads((run / formats.OBSERVABLES).read_text())
         tau, tau_f = obs["tau_over_T"], obs["tau_floor_over_T"]
         text = (f"τ/T = {tau:.3f}" if np.isfinite(tau)
                 else f"τ/T > {obs['tau_lower_bound_over_T']:.2f}")
@@ -201,8 +185,8 @@ def fig_c_t(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fig
     origins = ""
     for gamma in opts["c_t_gammas"]:
         run = _run(results, opts, table, gamma)
-        d = pd.read_csv(run / "c_t.csv")
-        obs = json.loads((run / "observables.json").read_text())
+        d = pd.read_csv(run / formats.C_T)
+        obs = json.loads((run / formats.OBSERVABLES).read_text())
         origins = obs.get("c_origins", "all")
         fluct = "c_fluct_norm" if origins == "all" else "c_fluct_strobe_norm"
         (line,) = ax.plot(d["t_over_T"], d["c_norm"],
@@ -231,62 +215,3 @@ def fig_correlations(results: Path, opts: dict[str, Any], table: pd.DataFrame) -
     fig.colorbar(im, ax=ax, label="r( V_x(t_a), field(t_b) )")
     ax.set_title("Correlation of V_x after a collision with the fields before it")
     return fig
-
-
-#: Figure stem → drawing function; each stem is written as PDF and PNG.
-FIGURES: dict[str, Callable[[Path, dict[str, Any], pd.DataFrame], plt.Figure]] = {
-    "fig1_U_t": fig_u_t,
-    "fig2_Vx_spacetime": fig_spacetime,
-    "fig3_U_a": fig_u_a,
-    "fig4_peak_U_collision_velocity": fig_peaks,
-    "fig5_tau": fig_tau,
-    "fig6_phase_diagram": sf.fig_phase,
-    "fig7_c_t": fig_c_t,
-    "fig8_correlations": fig_correlations,
-    "fig9_wave_amplitude": sf.fig_amplitude,
-    "fig10_dispersion": sf.fig_dispersion,
-    "fig11_wave_states": sf.fig_wave_states,
-    "fig12_tube_flights": sf.fig_tube,
-}
-
-
-def skipped(cfg: dict[str, Any]) -> dict[str, str]:
-    """The figures a config leaves with nothing to show, and why: {stem: reason}.
-
-    The correlation table needs a Γ of the figure system at most
-    ``analysis.correlation_max_gamma`` and at least ``pipeline.MIN_BINS`` x bins.
-    """
-    opts, analysis = cfg["figures"], cfg["analysis"]
-    sysc = cfg["systems"][opts["system"]]
-    n_bins, _ = bin_edges(sysc["W"], analysis["bin_width"])
-    out = {}
-    if n_bins < MIN_BINS:
-        out["fig8_correlations"] = (f"system '{opts['system']}' has {n_bins} bins of "
-                                    f"analysis.bin_width across W = {sysc['W']:g} cm; field "
-                                    f"correlations need {MIN_BINS}")
-    elif min(sysc["Gamma"]) > analysis["correlation_max_gamma"]:
-        out["fig8_correlations"] = (f"no Γ of system '{opts['system']}' is at most "
-                                    f"analysis.correlation_max_gamma = "
-                                    f"{analysis['correlation_max_gamma']:g}")
-    if opts.get("tube_system") is None:
-        out["fig12_tube_flights"] = "no narrow-tube system (figures.tube_system)"
-    for stem, key in (("fig1_U_t", "U_t_gammas"), ("fig3_U_a", "U_a_gammas"),
-                      ("fig7_c_t", "c_t_gammas")):
-        if not opts[key]:
-            out[stem] = f"figures.{key} is empty (list a swept Γ, or leave the key out)"
-    return out
-
-
-def figure_files(folder: str, skip: dict[str, str] | None = None) -> list[str]:
-    """Every file the figures rule writes (the figures of ``skip`` left out)."""
-    return [f"{folder}/{stem}.{ext}" for stem in FIGURES if stem not in (skip or {})
-            for ext in ("pdf", "png")]
-
-
-def draw_all(table_csv: Path, results: Path, out: Path, opts: dict[str, Any],
-             skip: dict[str, str] | None = None) -> None:
-    """Draw every figure of :data:`FIGURES` into ``out``, except those of ``skip``."""
-    table = pd.read_csv(table_csv)
-    for stem, draw in FIGURES.items():
-        if stem not in (skip or {}):
-            _save(draw(results, opts, table), out, stem)

@@ -12,7 +12,7 @@ and, where present, ``summary.json`` (written by :func:`decks.stages.vibrate` la
 - the dump (``dump.lammpstrj.gz``): one frame every ``dump_every`` steps from step 0 to
   ``steps`` (a resumed checkpointed run writes the same, :func:`decks.stages.
   _truncate_outputs`), each with the ``N`` atoms of the first frame; finite numbers; speeds
-  within :data:`SPEED_FACTOR` × the engine's blow-up guard (:func:`decks.stages.max_speed`:
+  within :data:`SPEED_FACTOR` × the engine's blow-up guard (:func:`granwave.scene.max_speed`:
   the guard halts LAMMPS above it, checked every ``GUARD_EVERY`` steps); positions in the
   frame's box, give or take a largest radius (atoms leave the box by up to half the
   neighbour skin between reneighbourings, and the shrink-wrapped top follows them then); the
@@ -33,8 +33,8 @@ from typing import Any
 import numpy as np
 
 from analysis.readers import Frame, check_columns, frame_from_table
-from decks.stages import max_speed
 from granwave.formats import DUMP_COLUMNS, SERIES_COLUMNS, RunFileError, iter_tables
+from granwave.scene import max_speed
 
 #: Speeds beyond this many times the blow-up guard's limit are impossible in a finished run.
 SPEED_FACTOR = 2.0

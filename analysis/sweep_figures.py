@@ -19,7 +19,8 @@ from analysis import flight as fl  # noqa: E402
 from analysis import waves  # noqa: E402
 from analysis.sweep import BANDS, band_runs, dispersion, onsets  # noqa: E402
 from analysis.wave_figures import draw_spectrum, spacetime  # noqa: E402
-from granwave import physics  # noqa: E402
+from granwave import formats, physics  # noqa: E402
+from granwave.runs import table_run_dir  # noqa: E402
 
 STATE_MARKERS = {"none": ("o", "0.6"), "f/2": ("s", "tab:red"), "f/4": ("D", "tab:blue"),
                  "other": ("^", "tab:green"), "static": ("v", "tab:brown"),
@@ -164,7 +165,7 @@ def fig_dispersion(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> 
 
 
 def _steady_fields(run: Path) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    d = np.load(run / "fields.npz")
+    d = np.load(run / formats.FIELDS)
     keep = d["t_over_T"] >= float(d["steady_start_over_T"])
     fields = {"s": d["s"][keep], "Vx": d["Vx_cm_s"][keep], "m": d["m"][keep],
               "h": d["h"][keep]}
@@ -188,7 +189,6 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
     """One row per wave state found in the figure system: the clearest run of that state
     (:func:`_clearest`), its s and V_x space–time images (last 12 steady periods) and the
     folded spectrum of every field that the classifier decided from."""
-    from analysis.figures import run_dir  # the one place run folders are named
 
     rows = _system(table, opts["system"])
     rows = rows[rows["branch"] == "independent"]
@@ -198,7 +198,7 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
                              squeeze=False)
     for ax_row, state in zip(axes, states, strict=False):
         r = _clearest(rows[shown == state])
-        run = run_dir(results, opts["system"], r)
+        run = table_run_dir(results, opts["system"], r)
         fields, t = _steady_fields(run)
         width = _width(run)
         result = waves.classify(fields, t, width, opts["analysis"]["wave_min_amplitude"])
@@ -220,7 +220,7 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
 def _params(run: Path) -> dict[str, Any]:
     import json
 
-    return json.loads((run / "params.json").read_text())
+    return json.loads((run / formats.PARAMS).read_text())
 
 
 def _width(run: Path) -> float:
@@ -230,8 +230,6 @@ def _width(run: Path) -> float:
 def fig_tube(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
     """The narrow tube's steady flight times (from its centre of mass and the plate force,
     analysis.flight) against Γ, beside the exact inelastic ball for e = e_pw and e = 0."""
-    from analysis.figures import run_dir
-
     name = opts["tube_system"]
     rows = _system(table, name)
     rows = rows[rows["branch"] == "independent"]
@@ -241,7 +239,7 @@ def fig_tube(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fi
     grid = np.round(np.arange(max(1.2, gammas.min() - 0.2 if gammas.size else 1.5),
                               (gammas.max() if gammas.size else 5.0) + 0.21, 0.02), 3)
     # the ball's law and g are the tube runs' own (a mean disk on the plate)
-    runs = [run_dir(results, name, r) for _, r in rows.iterrows()]
+    runs = [table_run_dir(results, name, r) for _, r in rows.iterrows()]
     law = _params(runs[0]) if runs else {
         "contact": {"k_n": 1.0e7, "gamma_n": 1.0e4}, "gravity": 981.0,
         "particles": {"radius_mean": 0.1, "areal_density": 5.0}}
@@ -256,7 +254,7 @@ def fig_tube(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fi
             ax.plot(a[:, 0], a[:, 1], ".", ms=1.5, color=colour,
                     label=f"exact ball, e = {e:.3f}")
     for _, r in rows[rows["f"] == f0].iterrows():
-        flights = pd.read_csv(run_dir(results, name, r) / "flights.csv")
+        flights = pd.read_csv(table_run_dir(results, name, r) / formats.FLIGHTS)
         ax.plot(np.full(len(flights), r["Gamma"]), flights["flight_over_T"], "o", ms=3,
                 color="tab:red", alpha=0.5)
     ax.plot([], [], "o", color="tab:red", ms=3, label=f"tube '{name}' (MD, steady flights)")

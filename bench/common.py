@@ -13,7 +13,8 @@ from typing import Any
 import pandas as pd
 
 from decks import stages
-from granwave.config import Point, load_config, relax_params, vibrate_params
+from granwave.config import load_config
+from granwave.plan import Point, relax_params, vibrate_params
 
 RESULTS = Path(__file__).resolve().parent / "results"
 

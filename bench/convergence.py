@@ -32,8 +32,9 @@ from analysis.fields import FIELD_NAMES  # noqa: E402
 from analysis.pipeline import analyse_run  # noqa: E402
 from bench.common import write_results  # noqa: E402
 from decks import stages  # noqa: E402
-from granwave.config import Point, load_config, relax_params, vibrate_params  # noqa: E402
+from granwave.config import load_config  # noqa: E402
 from granwave.formats import read_json, write_json  # noqa: E402
+from granwave.plan import Point, relax_params, vibrate_params  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "out" / "convergence"
 GAMMAS = (2.0, 3.0, 4.0)

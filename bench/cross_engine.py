@@ -31,7 +31,7 @@ from bench.common import RESULTS, relaxed_pile, scene_config, vibrate_point, wri
 from decks.verification import binary_collision, sliding_disk  # noqa: E402
 from granwave import bouncing_ball as bb  # noqa: E402
 from granwave import physics  # noqa: E402
-from granwave.config import relax_params  # noqa: E402
+from granwave.plan import relax_params  # noqa: E402
 
 ENGINES = ("lammps", "liggghts")
 MAIN_GAMMAS = (2.0, 3.0, 4.0)

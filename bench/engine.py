@@ -56,7 +56,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from bench.common import RESULTS, relaxed_pile, scene_config, write_results  # noqa: E402
 from decks import stages  # noqa: E402
 from decks.engine import engine_command, engine_env, parse_log  # noqa: E402
-from granwave.config import Point, vibrate_params  # noqa: E402
+from granwave.plan import Point, vibrate_params  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The commit whose templates are the decks "before" the floor work (issue 13).

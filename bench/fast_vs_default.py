@@ -37,7 +37,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from analysis.pipeline import analyse_run  # noqa: E402
 from bench.common import RESULTS, write_results  # noqa: E402
 from bench.convergence import OUT as CONVERGENCE_RUNS  # noqa: E402
-from granwave.config import Point, load_config  # noqa: E402
+from granwave.config import load_config  # noqa: E402
+from granwave.plan import Point  # noqa: E402
 
 OBSERVABLES = ("peak_U", "collision_velocity", "tau_over_T", "tau_floor_over_T", "r_Vx",
                "r_dVy", "r_dm", "r_dh", "wave_amplitude", "flight_median_over_T")

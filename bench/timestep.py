@@ -9,8 +9,8 @@ For each timestep dt it measures, against the same measurement at dt = 5e-7 s:
   the paper's, 12 periods) at Γ = 2, 3, 4,
 and the wall time per simulated period. Runs that fail (blow-up guard, lost atoms, disks
 through the plate) are recorded as unstable. Writes results/timestep.csv (all numbers),
-results/timestep_front.csv (dt, wall time, max relative error: what ``accuracy`` in the
-config reads), results/timestep_front.png and results/timestep.md.
+granwave/data/timestep_front.csv (dt, wall time, max relative error: the package data
+that ``accuracy`` in the config reads), results/timestep_front.png and results/timestep.md.
 
     .venv/bin/python bench/timestep.py               # about 10 minutes on one core
     .venv/bin/python bench/timestep.py --reanalyse   # the front again from timestep.csv
@@ -37,7 +37,8 @@ from decks.engine import EngineError  # noqa: E402
 from decks.verification import binary_collision  # noqa: E402
 from granwave import bouncing_ball as bb  # noqa: E402
 from granwave import physics  # noqa: E402
-from granwave.config import relax_params  # noqa: E402
+from granwave.plan import relax_params  # noqa: E402
+from granwave.scene import FRONT_PATH  # noqa: E402
 
 DTS = [5e-7, 1e-6, 2e-6, 4e-6, 8e-6, 1.6e-5, 3.2e-5, 6.4e-5]
 MAIN_GAMMAS = [2.0, 3.0, 4.0]
@@ -192,7 +193,7 @@ def main() -> None:
     front = full[["dt", "steps_per_mean_contact", "wall_per_period_s", "stable",
                   "main_within_noise", "max_rel_err", "err_e_pw_exact"]].copy()
     front["speedup"] = front["wall_per_period_s"].iloc[0] / front["wall_per_period_s"]
-    front.to_csv(RESULTS / "timestep_front.csv", index=False)
+    front.to_csv(FRONT_PATH, index=False)  # package data: what accuracy: resolves against
     figure(front)
     lines = ["# Timestep: speed against error", "",
              "max rel. error: the largest relative error of e_pp, e_pw, the single disk's",

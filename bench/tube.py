@@ -48,13 +48,8 @@ from decks import stages  # noqa: E402
 from decks.engine import EngineError  # noqa: E402
 from granwave import bouncing_ball as bb  # noqa: E402
 from granwave import physics  # noqa: E402
-from granwave.config import (  # noqa: E402
-    Point,
-    max_gamma_for_overlap,
-    relax_params,
-    timestep_for_accuracy,
-    vibrate_params,
-)
+from granwave.plan import Point, relax_params, vibrate_params  # noqa: E402
+from granwave.scene import max_gamma_for_overlap, timestep_for_accuracy  # noqa: E402
 
 F = 10.0
 T = 1.0 / F
@@ -65,7 +60,7 @@ SMOKE_GAMMAS = (2.5, 2.8, 3.1, 3.3, 3.6, 4.0, 4.5)
 SEEDED_DEPTHS = (10, 20)
 SEEDS = (1, 2, 3)
 SOFT_KN = 1.0e6
-#: Tolerated relative error of the accuracy front (bench/results/timestep_front.csv).
+#: Tolerated relative error of the accuracy front (granwave/data/timestep_front.csv).
 ACCURACY = 0.05
 #: Periods before the steady window (the first take-off from rest and its transient) and
 #: periods of the steady window whose flights are kept.

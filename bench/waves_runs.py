@@ -16,7 +16,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from decks import stages  # noqa: E402
-from granwave.config import Point, load_config, vibrate_params  # noqa: E402
+from granwave.config import load_config  # noqa: E402
+from granwave.plan import Point, vibrate_params  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "out" / "waves"
 GAMMAS = (5.5, 6.5)

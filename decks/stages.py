@@ -19,7 +19,6 @@ import numpy as np
 from decks import pack as packing
 from decks.engine import EngineError, EngineInterrupted, mark_incomplete, run_engine
 from decks.render import render
-from granwave.config import mean_disk_area
 from granwave.formats import (
     SERIES_COLUMNS,
     iter_tables,
@@ -27,6 +26,7 @@ from granwave.formats import (
     write_dump_frame,
     write_json,
 )
+from granwave.scene import max_speed, mean_disk_area
 
 #: Steps between checks of the blow-up guard.
 GUARD_EVERY = 1000
@@ -45,13 +45,6 @@ def _gzip(src: Path, dst: Path) -> None:
         shutil.copyfileobj(fin, fout, 1 << 20)
     tmp.replace(dst)
     src.unlink()
-
-
-def max_speed(params: dict[str, Any]) -> float:
-    """Speed (cm/s) above which the guard halts the engine: a factor times the speed scale."""
-    fall = math.sqrt(2.0 * params["gravity"] * params["insert_height"])
-    scale = max(fall, params.get("peak_plate_speed", 0.0))
-    return params["guards"]["max_speed_factor"] * scale
 
 
 def _relative(path: Path, workdir: Path) -> str:

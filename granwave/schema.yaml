@@ -76,7 +76,7 @@ properties:
       Instead of a timestep: the tolerated relative error of the observables that
       bench/timestep.py measures against the paper's timestep (restitution, the single
       disk's flights, peak U, τ). Resolves to the largest timestep of the measured front
-      (bench/results/timestep_front.csv) that meets it; recorded in every run's params.
+      (granwave/data/timestep_front.csv) that meets it; recorded in every run's params.
       null: use timestep.
     type: [number, "null"]
     exclusiveMinimum: 0

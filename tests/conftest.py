@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 from decks import stages
-from granwave.config import Point, load_config, relax_params, vibrate_params
+from granwave.config import load_config
+from granwave.plan import Point, relax_params, vibrate_params
 
 ROOT = Path(__file__).resolve().parent.parent
 

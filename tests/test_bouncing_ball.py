@@ -12,7 +12,8 @@ from analysis.readers import read_series
 from decks import stages
 from granwave import bouncing_ball as bb
 from granwave import physics
-from granwave.config import Point, load_config, relax_params, vibrate_params
+from granwave.config import load_config
+from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import ENGINES
 
 E_PW = physics.restitution(1e7, 1e4, float(physics.disk_mass(0.1, 5.0)))

@@ -15,7 +15,8 @@ import pytest
 
 from analysis.readers import iter_frames, read_series
 from decks import stages
-from granwave.config import ConfigError, Point, load_config, vibrate_params
+from granwave.config import ConfigError, load_config
+from granwave.plan import Point, vibrate_params
 from tests.conftest import ROOT, tiny_config
 
 RUNNER = """

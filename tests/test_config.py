@@ -7,22 +7,14 @@ import copy
 import pytest
 import yaml
 
-from analysis.figures import figure_files, skipped
+from analysis.figure_registry import figure_files, skipped
 from granwave import physics
-from granwave.config import (
-    NO_SYSTEMS,
-    ConfigError,
-    cores_warning,
-    layered_config,
-    load_config,
-    nearest,
-    point_key,
-    points,
-    relax_params,
-    schema,
-    timestep_for_accuracy,
-    vibrate_params,
-)
+from granwave.config import NO_SYSTEMS, ConfigError, layered_config, load_config
+from granwave.figure_choices import nearest
+from granwave.plan import cores_warning, points, relax_params, vibrate_params
+from granwave.runs import point_key
+from granwave.scene import timestep_for_accuracy
+from granwave.schema import schema
 from tests.conftest import ROOT, tiny_config
 
 
@@ -186,7 +178,7 @@ def test_liggghts_needs_the_plate_frame_and_one_rank():
 
 
 def test_accuracy_setting_uses_the_committed_front():
-    # bench/results/timestep_front.csv: 2 % is met up to dt = 2e-6 (3.3× the paper's speed)
+    # granwave/data/timestep_front.csv: 2 % is met up to dt = 2e-6 (3.3× the paper's speed)
     cfg = load_config(_with("accuracy", 0.02))
     assert cfg["timestep"] == 2e-6
     assert relax_params(cfg, "tiny", 1)["accuracy"] == 0.02

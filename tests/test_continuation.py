@@ -14,7 +14,8 @@ import yaml
 
 from analysis.readers import iter_frames
 from decks import stages
-from granwave.config import ConfigError, load_config, points, previous_point, vibrate_params
+from granwave.config import ConfigError, load_config
+from granwave.plan import points, previous_point, vibrate_params
 from tests.conftest import ROOT, tiny_config
 
 

@@ -8,7 +8,8 @@ import pytest
 from decks import pack as packing
 from decks.render import render
 from decks.stages import _deck_context
-from granwave.config import Point, load_config, relax_params, vibrate_params
+from granwave.config import load_config
+from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import tiny_config
 
 

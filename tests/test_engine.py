@@ -12,7 +12,8 @@ from analysis.readers import read_series
 from decks import stages
 from decks.engine import EngineError
 from granwave import physics
-from granwave.config import Point, load_config, relax_params, vibrate_params
+from granwave.config import load_config
+from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import ENGINES, tiny_config
 
 

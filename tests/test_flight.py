@@ -11,7 +11,7 @@ from analysis.readers import read_series
 from bench.common import scene_config
 from decks import stages
 from granwave import physics
-from granwave.config import Point, relax_params, vibrate_params
+from granwave.plan import Point, relax_params, vibrate_params
 
 T = 0.1
 WEIGHT = 100.0

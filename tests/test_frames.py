@@ -9,7 +9,8 @@ import pytest
 from analysis.frames import frame_to_lab, series_to_lab
 from analysis.readers import iter_frames, read_series
 from decks import stages
-from granwave.config import Point, load_config, relax_params, vibrate_params
+from granwave.config import load_config
+from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import tiny_config
 
 

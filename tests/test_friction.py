@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 
 from decks.verification import sliding_disk
-from granwave.config import load_config, relax_params
+from granwave.config import load_config
+from granwave.plan import relax_params
 from tests.conftest import tiny_config
 
 MU_G = 0.2 * 981.0

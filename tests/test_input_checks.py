@@ -15,21 +15,13 @@ from pathlib import Path
 
 import pytest
 
-from analysis import figures
+from analysis import figure_registry
 from decks import stages
 from decks.engine import EngineError
 from granwave import preflight
-from granwave.config import (
-    MAX_RUN_STEPS,
-    ConfigError,
-    job_priority,
-    layered_config,
-    load_config,
-    pile_priorities,
-    points,
-    relax_params,
-    vibrate_params,
-)
+from granwave.checks import MAX_RUN_STEPS
+from granwave.config import ConfigError, layered_config, load_config
+from granwave.plan import job_priority, pile_priorities, points, relax_params, vibrate_params
 from granwave.yamlio import YamlError, config_entries, duplicate_overrides, read_config_file
 from tests.conftest import ENGINES, ROOT, tiny_config
 
@@ -195,7 +187,7 @@ def test_a_relaxation_shorter_than_the_free_fall_is_refused(overrides, words):
 def test_empty_figure_lists_skip_their_figures():
     cfg = load_config(tiny_config(figures={"system": "tiny", "U_t_gammas": [],
                                            "U_a_gammas": [], "c_t_gammas": [3.0]}))
-    skip = figures.skipped(cfg)
+    skip = figure_registry.skipped(cfg)
     assert {"fig1_U_t", "fig3_U_a"} <= set(skip) and "fig7_c_t" not in skip
     assert "figures.U_t_gammas is empty" in skip["fig1_U_t"]
 

@@ -9,7 +9,8 @@ import pytest
 
 from analysis.readers import read_series
 from decks import stages
-from granwave.config import Point, load_config, vibrate_params
+from granwave.config import load_config
+from granwave.plan import Point, vibrate_params
 from tests.conftest import tiny_config
 
 

@@ -9,7 +9,8 @@ import pytest
 from decks import stages
 from decks.engine import run_engine
 from decks.render import render
-from granwave.config import Point, load_config, relax_params, vibrate_params
+from granwave.config import load_config
+from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import ENGINES, tiny_config
 
 #: Per engine: the wall keyword that stores its per-atom force, and that store's f_y.

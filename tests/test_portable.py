@@ -10,7 +10,7 @@ import numpy as np
 from analysis.readers import read_series
 from decks import stages
 from decks.engine import run_engine
-from granwave.config import Point, vibrate_params
+from granwave.plan import Point, vibrate_params
 
 
 def test_a_copied_run_folder_reruns_its_decks_there(tiny_cfg, relaxed, tmp_path):

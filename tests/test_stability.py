@@ -10,7 +10,8 @@ import pytest
 from analysis.readers import iter_frames, read_series
 from decks import stages
 from decks.engine import EngineError
-from granwave.config import ConfigError, Point, load_config, relax_params, vibrate_params
+from granwave.config import ConfigError, load_config
+from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import tiny_config
 
 

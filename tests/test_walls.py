@@ -13,7 +13,8 @@ from decks import stages
 from decks.render import render
 from decks.stages import _deck_context
 from decks.verification import run_disks
-from granwave.config import Point, load_config, relax_params, vibrate_params
+from granwave.config import load_config
+from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import ENGINES, tiny_config
 
 MU = 0.2

@@ -12,15 +12,9 @@ import pandas as pd
 import pytest
 import yaml
 
-from analysis.figures import FIGURES
-from granwave.config import (
-    find_point,
-    job_priority,
-    load_config,
-    points,
-    runtime_minutes,
-    vibrate_params,
-)
+from analysis.figure_registry import FIGURES
+from granwave.config import load_config
+from granwave.plan import find_point, job_priority, points, runtime_minutes, vibrate_params
 from tests.conftest import ROOT
 
 #: Figures of the wave state, which the quick profile's 10 periods cannot determine.

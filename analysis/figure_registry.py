@@ -1,0 +1,89 @@
+"""The figure registry: every figure's stem and drawing function, the figures a config
+leaves with nothing to show, and drawing them all (the Snakefile's figures rule).
+
+A new figure is a function ``(results, opts, table) -> Figure`` in analysis/figures.py
+(one run or Γ at a time) or analysis/sweep_figures.py (across the sweep), plus one line
+in :data:`FIGURES`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import pandas as pd  # noqa: E402
+
+from analysis import figures as rf  # noqa: E402
+from analysis import sweep_figures as sf  # noqa: E402
+from analysis.fields import bin_edges  # noqa: E402
+from analysis.pipeline import MIN_BINS  # noqa: E402
+
+#: Figure stem → drawing function; each stem is written as PDF and PNG.
+FIGURES: dict[str, Callable[[Path, dict[str, Any], pd.DataFrame], plt.Figure]] = {
+    "fig1_U_t": rf.fig_u_t,
+    "fig2_Vx_spacetime": rf.fig_spacetime,
+    "fig3_U_a": rf.fig_u_a,
+    "fig4_peak_U_collision_velocity": rf.fig_peaks,
+    "fig5_tau": rf.fig_tau,
+    "fig6_phase_diagram": sf.fig_phase,
+    "fig7_c_t": rf.fig_c_t,
+    "fig8_correlations": rf.fig_correlations,
+    "fig9_wave_amplitude": sf.fig_amplitude,
+    "fig10_dispersion": sf.fig_dispersion,
+    "fig11_wave_states": sf.fig_wave_states,
+    "fig12_tube_flights": sf.fig_tube,
+}
+
+
+def skipped(cfg: dict[str, Any]) -> dict[str, str]:
+    """The figures a config leaves with nothing to show, and why: {stem: reason}.
+
+    The correlation table needs a Γ of the figure system at most
+    ``analysis.correlation_max_gamma`` and at least ``pipeline.MIN_BINS`` x bins.
+    """
+    opts, analysis = cfg["figures"], cfg["analysis"]
+    sysc = cfg["systems"][opts["system"]]
+    n_bins, _ = bin_edges(sysc["W"], analysis["bin_width"])
+    out = {}
+    if n_bins < MIN_BINS:
+        out["fig8_correlations"] = (f"system '{opts['system']}' has {n_bins} bins of "
+                                    f"analysis.bin_width across W = {sysc['W']:g} cm; field "
+                                    f"correlations need {MIN_BINS}")
+    elif min(sysc["Gamma"]) > analysis["correlation_max_gamma"]:
+        out["fig8_correlations"] = (f"no Γ of system '{opts['system']}' is at most "
+                                    f"analysis.correlation_max_gamma = "
+                                    f"{analysis['correlation_max_gamma']:g}")
+    if opts.get("tube_system") is None:
+        out["fig12_tube_flights"] = "no narrow-tube system (figures.tube_system)"
+    for stem, key in (("fig1_U_t", "U_t_gammas"), ("fig3_U_a", "U_a_gammas"),
+                      ("fig7_c_t", "c_t_gammas")):
+        if not opts[key]:
+            out[stem] = f"figures.{key} is empty (list a swept Γ, or leave the key out)"
+    return out
+
+
+def figure_files(folder: str, skip: dict[str, str] | None = None) -> list[str]:
+    """Every file the figures rule writes (the figures of ``skip`` left out)."""
+    return [f"{folder}/{stem}.{ext}" for stem in FIGURES if stem not in (skip or {})
+            for ext in ("pdf", "png")]
+
+
+def _save(fig: plt.Figure, folder: Path, stem: str) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    for ext in ("pdf", "png"):
+        fig.savefig(folder / f"{stem}.{ext}", dpi=150, bbox_inches="tight")
+    plt.close(fig)
+
+
+def draw_all(table_csv: Path, results: Path, out: Path, opts: dict[str, Any],
+             skip: dict[str, str] | None = None) -> None:
+    """Draw every figure of :data:`FIGURES` into ``out``, except those of ``skip``."""
+    table = pd.read_csv(table_csv)
+    for stem, draw in FIGURES.items():
+        if stem not in (skip or {}):
+            _save(draw(results, opts, table), out, stem)
