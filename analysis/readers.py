@@ -1,8 +1,9 @@
 """Readers of the engine's outputs: the in-engine time series and the per-atom dumps.
 
 Dumps are streamed frame by frame: memory holds one frame, never the whole trajectory.
-Two dump readers give identical arrays (tests/test_readers.py): a direct parser of the
-gzip text dump (the default, faster: bench/readers.py) and MDAnalysis's ``LAMMPSDUMP``.
+The dump reader is a direct parser of the gzip text dump; MDAnalysis's ``LAMMPSDUMP``
+reader gives the same arrays (bench/mda_reader.py, compared in tests/test_readers.py) and
+is 3.4× slower (bench/results/analysis_speed.md).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 from granwave.formats import DUMP_COLUMNS, SERIES_COLUMNS, DumpError, RunFileError, iter_tables
 
 __all__ = ["DUMP_COLUMNS", "SERIES_COLUMNS", "DumpError", "Frame", "RunFileError",
-           "frame_from_table", "iter_frames", "iter_frames_mdanalysis", "iter_tables",
+           "frame_from_table", "iter_frames", "iter_tables",
            "read_series"]
 
 
@@ -106,33 +107,3 @@ def iter_frames(path: str | Path, complete: bool = False) -> Iterator[Frame]:
     for step, box, names, table in iter_tables(path, complete):
         check_columns(path, names)
         yield frame_from_table(step, box, table)
-
-
-def iter_frames_mdanalysis(path: str | Path) -> Iterator[Frame]:
-    """The same frames through MDAnalysis's ``LAMMPSDUMP`` reader (no unit conversion).
-
-    MDAnalysis shifts positions so that the box starts at the origin and drops the box's
-    lower bounds; they are fixed in this scene (x periodic from 0, y fixed below the plate),
-    so they are read once from the first header and added back. MDAnalysis stores single
-    precision: the arrays equal :func:`iter_frames`'s to float32 rounding.
-    """
-    import MDAnalysis as mda
-
-    first = next(iter_frames(path), None)
-    if first is None:
-        return
-    xlo, _, ylo, _ = first.box
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")  # "atom types set to 1", "no dt": both harmless
-        u = mda.Universe(str(path), format="LAMMPSDUMP", topology_format="LAMMPSDUMP",
-                         additional_columns=["radius", "mass"], convert_units=False)
-        order = np.argsort(u.atoms.ids, kind="stable")
-        for ts in u.trajectory:
-            pos, vel = ts.positions.astype(float), ts.velocities.astype(float)
-            lx, ly = float(ts.dimensions[0]), float(ts.dimensions[1])
-            yield Frame(int(ts.data["step"]), (xlo, xlo + lx, ylo, ylo + ly),
-                        np.asarray(ts.data["radius"], float)[order],
-                        np.asarray(ts.data["mass"], float)[order],
-                        pos[order, 0] + xlo, pos[order, 1] + ylo,
-                        vel[order, 0], vel[order, 1])

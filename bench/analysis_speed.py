@@ -23,8 +23,9 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from analysis.pipeline import analyse_run  # noqa: E402
-from analysis.readers import iter_frames, iter_frames_mdanalysis  # noqa: E402
+from analysis.readers import iter_frames  # noqa: E402
 from bench.common import relaxed_pile, scene_config, vibrate_point, write_results  # noqa: E402
+from bench.mda_reader import iter_frames_mdanalysis  # noqa: E402
 from granwave.config import load_config  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

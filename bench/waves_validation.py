@@ -41,8 +41,8 @@ from analysis.waves import (  # noqa: E402
     classify,
     field_order,
     folded_spectrum,
-    wave_order,
 )
+from bench.legacy_waves import wave_order  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"

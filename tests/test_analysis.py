@@ -14,7 +14,7 @@ from analysis.stats import (
     half_life,
     pearson,
 )
-from analysis.waves import SIGNIFICANCE, wave_order
+from bench.legacy_waves import SIGNIFICANCE, wave_order
 
 
 def test_periodic_derivative_of_sine_is_cosine():

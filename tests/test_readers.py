@@ -7,7 +7,8 @@ import gzip
 import numpy as np
 import pytest
 
-from analysis.readers import DumpError, iter_frames, iter_frames_mdanalysis
+from analysis.readers import DumpError, iter_frames
+from bench.mda_reader import iter_frames_mdanalysis
 
 
 def test_direct_and_mdanalysis_readers_give_the_same_arrays(vibrated):

@@ -23,11 +23,10 @@ from analysis.waves import (
     field_order,
     folded_spectrum,
     strobe_cube,
-    wave_order,
 )
+from bench.legacy_waves import wave_order
 
 P, NX, W = 40, 40, 16.0  # samples per period, bins, box width (cm): the main system's
-
 
 # ---- the surface profile ------------------------------------------------------------
 
