@@ -8,16 +8,13 @@ behind them: docs/model.md.
 
 from __future__ import annotations
 
-import csv
 import math
-from pathlib import Path
 from typing import Any
 
 from granwave import physics
 from granwave.figure_choices import FIGURE_GAMMAS
 from granwave.runs import INDEPENDENT, point_key
 from granwave.scene import (
-    FRONT_PATH,
     IMPACT_SPEED_FACTOR,
     analysis_memory_mb,
     free_fall_time,
@@ -388,22 +385,6 @@ def _relax_problems(cfg: dict[str, Any]) -> list[str]:
             f"{cfg['gravity']:g}){hint}: the vibration would start from falling disks; use "
             f"relax.steps >= {need} (or a lower insert_height, a larger relax.pack_fraction)")
     return problems
-
-
-def via_accuracy(cfg: dict[str, Any], problem: str, front: Path = FRONT_PATH) -> str:
-    """A problem with the timestep that ``accuracy`` chose, said of ``accuracy`` with the
-    accuracies whose timestep resolves the shortest contact."""
-    with front.open() as fh:
-        rows = sorted((float(r["max_rel_err"]), float(r["dt"])) for r in csv.DictReader(fh))
-    need = cfg["guards"]["min_steps_per_contact"]
-    unusable = [err for err, dt in rows if shortest_contact(cfg) / dt < need]
-    valid = ""
-    if problem.startswith("config key 'timestep'") and unusable:
-        valid = (f"; use accuracy < {min(unusable):.3g} (larger accuracies choose a timestep "
-                 "that does not resolve the contacts)")
-    return (f"config key 'accuracy' = {cfg['accuracy']!r} chooses the measured timestep "
-            f"{cfg['timestep']:g} s (granwave/data/timestep_front.csv), and then: "
-            f"{problem}{valid}")
 
 
 #: Every section's check after the radii's, in the order their messages are listed.

@@ -12,6 +12,7 @@ the raw config of a Snakemake call (config file plus ``--config`` overrides).
 from __future__ import annotations
 
 import copy
+import csv
 import math
 from pathlib import Path
 from typing import Any
@@ -20,7 +21,7 @@ import jsonschema
 
 from granwave import checks
 from granwave.figure_choices import resolve_figures
-from granwave.scene import timestep_for_accuracy
+from granwave.scene import FRONT_PATH, shortest_contact, timestep_for_accuracy
 from granwave.schema import schema
 from granwave.yamlio import YamlError, load_yaml, read_config_file
 
@@ -287,7 +288,23 @@ def load_config(source: dict[str, Any] | str | Path) -> dict[str, Any]:
             raise ConfigError([f"config key 'accuracy' = {raw['accuracy']!r}: {err}"]) from err
     problems = checks.problems(raw)
     if raw["accuracy"] is not None:
-        problems = [checks.via_accuracy(raw, p) if "timestep" in p else p for p in problems]
+        problems = [_via_accuracy(raw, p) if "timestep" in p else p for p in problems]
     if problems:
         raise ConfigError(problems)
     return raw
+
+
+def _via_accuracy(cfg: dict[str, Any], problem: str, front: Path = FRONT_PATH) -> str:
+    """A problem with the timestep that ``accuracy`` chose, said of ``accuracy`` with the
+    accuracies whose timestep resolves the shortest contact."""
+    with front.open() as fh:
+        rows = sorted((float(r["max_rel_err"]), float(r["dt"])) for r in csv.DictReader(fh))
+    need = cfg["guards"]["min_steps_per_contact"]
+    unusable = [err for err, dt in rows if shortest_contact(cfg) / dt < need]
+    valid = ""
+    if problem.startswith("config key 'timestep'") and unusable:
+        valid = (f"; use accuracy < {min(unusable):.3g} (larger accuracies choose a timestep "
+                 "that does not resolve the contacts)")
+    return (f"config key 'accuracy' = {cfg['accuracy']!r} chooses the measured timestep "
+            f"{cfg['timestep']:g} s (granwave/data/timestep_front.csv), and then: "
+            f"{problem}{valid}")
