@@ -33,8 +33,16 @@ from analysis.pipeline import analyse_run  # noqa: E402
 from bench.common import write_results  # noqa: E402
 from decks import stages  # noqa: E402
 from granwave.config import load_config  # noqa: E402
-from granwave.formats import read_json, write_json  # noqa: E402
+from granwave.formats import (  # noqa: E402
+    RELAX_DIR,
+    RELAX_RESTART,
+    RELAX_SUMMARY,
+    SUMMARY,
+    read_json,
+    write_json,
+)
 from granwave.plan import Point, relax_params, vibrate_params  # noqa: E402
+from granwave.runs import pile_dir, run_dir  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "out" / "convergence"
 GAMMAS = (2.0, 3.0, 4.0)
@@ -56,9 +64,9 @@ def config() -> dict:
 
 def relaxed(seed: int) -> Path:
     cfg = config()
-    d = OUT / f"seed{seed}"
-    restart = d / "relax" / "relax.restart"
-    if not (d / "relax" / "relax.json").exists():
+    d = pile_dir(OUT, "main", seed)
+    restart = d / RELAX_DIR / RELAX_RESTART
+    if not (d / RELAX_DIR / RELAX_SUMMARY).exists():
         d.mkdir(parents=True, exist_ok=True)
         p = relax_params(cfg, "main", seed)
         stages.pack(p, d / "pack.data", d / "pack.json")
@@ -69,7 +77,7 @@ def relaxed(seed: int) -> Path:
 def vibrated(seed: int, gamma: float) -> Path:
     cfg = config()
     pt = Point("main", seed, gamma, 10.0)
-    d = OUT / f"seed{seed}" / pt.key
+    d = run_dir(OUT, pt.system, seed, pt.key)
     if not (d / "summary.json").exists():
         t0 = time.perf_counter()
         stages.vibrate(vibrate_params(cfg, pt), relaxed(seed), d)
@@ -104,7 +112,7 @@ CACHE = Path(tempfile.gettempdir()) / "granwave_convergence"
 
 def analyse_cut(seed: int, gamma: float, periods: int) -> dict:
     """The pipeline's observables of one run cut at ``periods`` (outputs thrown away)."""
-    run = OUT / f"seed{seed}" / Point("main", seed, gamma, 10.0).key
+    run = run_dir(OUT, "main", seed, Point("main", seed, gamma, 10.0).key)
     cached = CACHE / f"seed{seed}_{run.name}_{periods}.json"
     code = sorted((Path(__file__).resolve().parent.parent / "analysis").glob("*.py"))
     stamp = f"{(run / 'summary.json').stat().st_mtime}:" + hashlib.sha1(
@@ -174,7 +182,7 @@ def figure(table: pd.DataFrame, path: Path) -> None:
 def analyse() -> None:
     """Analyse every finished run at each cut; write bench/results/convergence.*."""
     jobs = [(s, g, n) for g in GAMMAS for s in SEEDS for n in CUTS
-            if (OUT / f"seed{s}" / Point("main", s, g, 10.0).key / "summary.json").exists()]
+            if (run_dir(OUT, "main", s, Point("main", s, g, 10.0).key) / SUMMARY).exists()]
     table = pd.DataFrame([analyse_cut(*job) for job in jobs])
     verdict = verdicts(table)
     from bench.common import RESULTS

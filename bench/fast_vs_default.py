@@ -39,6 +39,7 @@ from bench.common import RESULTS, write_results  # noqa: E402
 from bench.convergence import OUT as CONVERGENCE_RUNS  # noqa: E402
 from granwave.config import load_config  # noqa: E402
 from granwave.plan import Point  # noqa: E402
+from granwave.runs import run_dir  # noqa: E402
 
 OBSERVABLES = ("peak_U", "collision_velocity", "tau_over_T", "tau_floor_over_T", "r_Vx",
                "r_dVy", "r_dm", "r_dh", "wave_amplitude", "flight_median_over_T")
@@ -53,10 +54,10 @@ def same_window(fast_cfg: dict, gammas: list[float], seeds: list[int]) -> pd.Dat
     rows = []
     for seed in seeds:
         for gamma in gammas:
-            run = CONVERGENCE_RUNS / f"seed{seed}" / Point("main", seed, gamma, 10.0).key
+            run = run_dir(CONVERGENCE_RUNS, "main", seed, Point("main", seed, gamma, 10.0).key)
             if not (run / "summary.json").exists():
                 continue
-            out = CONVERGENCE_RUNS.parent / "fast_window" / f"seed{seed}" / run.name
+            out = run_dir(CONVERGENCE_RUNS.parent / "fast_window", "main", seed, run.name)
             obs = analyse_run(run, fast_cfg["analysis"], fast_cfg["vibrate"]["periods"], out)
             rows.append({"seed": seed, "Gamma": gamma, **{k: obs[k] for k in OBSERVABLES}})
     return pd.DataFrame(rows)

@@ -18,6 +18,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from decks import stages  # noqa: E402
 from granwave.config import load_config  # noqa: E402
 from granwave.plan import Point, vibrate_params  # noqa: E402
+from granwave.runs import run_dir  # noqa: E402
 
 OUT = Path(__file__).resolve().parent / "out" / "waves"
 GAMMAS = (5.5, 6.5)
@@ -39,7 +40,7 @@ def main(restart: Path) -> None:
     cfg = config()
     for gamma in GAMMAS:
         pt = Point("main", 1, gamma, 10.0)
-        d = OUT / "seed1" / pt.key
+        d = run_dir(OUT, pt.system, 1, pt.key)
         if (d / "summary.json").exists():
             continue
         t0 = time.perf_counter()

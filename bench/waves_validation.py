@@ -43,6 +43,7 @@ from analysis.waves import (  # noqa: E402
     folded_spectrum,
 )
 from bench.legacy_waves import wave_order  # noqa: E402
+from granwave.formats import SUMMARY  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
@@ -303,10 +304,11 @@ def real_runs(dirs: list[Path]) -> list[dict]:
 
 def default_dirs() -> list[Path]:
     """This script's runs and the convergence runs, finished or (≥ 40 periods) running."""
-    conv = Path("/work/main/bench/out/convergence")
-    dirs = sorted((HERE / "out" / "waves").glob("seed*/G*_f*")) + sorted(
-        conv.glob("seed*/G*_f*"))
-    return [d for d in dirs if (d / "summary.json").exists()
+    from bench.convergence import OUT as conv
+
+    dirs = sorted((HERE / "out" / "waves").glob("main/seed*/G*_f*")) + sorted(
+        conv.glob("main/seed*/G*_f*"))  # granwave.runs.RUN under each
+    return [d for d in dirs if (d / SUMMARY).exists()
             or (d / "dump.part.gz").stat().st_size > 40e6]
 
 
