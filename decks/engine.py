@@ -112,6 +112,30 @@ def parse_log(text: str) -> tuple[str, list[str], list[tuple[float, int, int]]]:
     return version, errors, loops
 
 
+_MPIRUN_SIGNAL = re.compile(r"EXIT STRING: .*\(signal (\d+)\)")
+
+
+def _stopping_signal(returncode: int, mpirun_output: Path | None) -> int | None:
+    """The signal that ended the engine, or None when it exited by itself.
+
+    A single engine process ends by the signal (a negative status), or exits with 128 + its
+    number. MPICH's ``mpirun`` (several ranks) exits with the signal's own number, 2 or 15,
+    and says "EXIT STRING: ... (signal N)" in the engine's terminal output.
+    """
+    if returncode < 0:
+        return -returncode
+    if returncode in (128 + signal.SIGINT, 128 + signal.SIGTERM):
+        return returncode - 128
+    if mpirun_output is not None and returncode in (signal.SIGINT, signal.SIGTERM):
+        try:
+            said = _MPIRUN_SIGNAL.search(mpirun_output.read_text(errors="replace"))
+        except OSError:
+            said = None
+        if said and int(said.group(1)) == returncode:
+            return returncode
+    return None
+
+
 def mark_incomplete(products: list[Path]) -> None:
     """Rename partial outputs to ``*.incomplete`` so that none of them looks finished."""
     for path in products:
@@ -164,8 +188,8 @@ def run_engine(
     except KeyboardInterrupt:  # subprocess.run has already stopped the engine
         raise interrupted("Ctrl-C") from None
     wall = time.perf_counter() - start
-    if proc.returncode < 0 or proc.returncode in (128 + signal.SIGINT, 128 + signal.SIGTERM):
-        number = -proc.returncode if proc.returncode < 0 else proc.returncode - 128
+    under_mpirun = Path(cmd[0]).name == "mpirun"
+    if number := _stopping_signal(proc.returncode, stdout if under_mpirun else None):
         raise interrupted(f"stopped by {_signal_name(number)}")
     text = log.read_text(errors="replace") if log.exists() else ""
     version, errors, loops = parse_log(text)

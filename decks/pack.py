@@ -2,10 +2,21 @@
 
 from __future__ import annotations
 
+import json
+import signal
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from decks.engine import EngineInterrupted
+
+
+class PackInterrupted(EngineInterrupted):
+    """The pack was stopped by a signal (Ctrl-C, a scheduler's SIGTERM): it wrote no data
+    file; rerunning the workflow packs again (the same pile: it is seeded)."""
 
 
 def truncated_gaussian_radii(
@@ -107,11 +118,8 @@ def write_data_file(
     path.write_text("\n".join(lines) + "\n")
 
 
-def pack(params: dict[str, Any], data_path: Path) -> dict[str, Any]:
-    """Make the initial pile of one (system, seed) and write it as a LAMMPS data file.
-
-    Returns the pack's metadata (radius statistics and truncation) for the run record.
-    """
+def _pack(params: dict[str, Any], data_path: Path) -> dict[str, Any]:
+    """Make the pile and write its data file (in this process): what ``pack`` runs."""
     p = params["particles"]
     rng = np.random.default_rng(params["seed"])
     radii, rejected = truncated_gaussian_radii(
@@ -136,3 +144,76 @@ def pack(params: dict[str, Any], data_path: Path) -> dict[str, Any]:
         "rejected_draws": rejected,
         "insert_height": height,
     }
+
+
+#: the exceptions of the packing itself, passed back from the child by name
+_ERRORS = {"ValueError": ValueError, "RuntimeError": RuntimeError}
+_ERROR_STATUS = 3
+
+
+def _child() -> None:
+    """``pack``'s child process: parameters on stdin, the data file named by argv[1],
+    the metadata (or the packing's error) on stdout as JSON."""
+    params = json.load(sys.stdin)
+    try:
+        meta = _pack(params, Path(sys.argv[1]))
+    except tuple(_ERRORS.values()) as err:
+        json.dump({"error": type(err).__name__, "message": str(err)}, sys.stdout)
+        sys.exit(_ERROR_STATUS)
+    json.dump(meta, sys.stdout)
+
+
+def pack(params: dict[str, Any], data_path: Path) -> dict[str, Any]:
+    """Make the initial pile of one (system, seed) and write it as a LAMMPS data file.
+
+    Returns the pack's metadata (radius statistics and truncation) for the run record.
+
+    The pile is made in a child process in this one's process group, as an engine runs,
+    and written under ``<data>.part``, renamed once complete. A signal to the group (a
+    scheduler's SIGTERM, Ctrl-C) stops it at once and leaves no data file: inside a
+    Snakemake job, whose own process only takes note of SIGTERM and finishes what it runs,
+    a pack would otherwise outlive the stopped workflow and write its output afterwards.
+
+    Raises
+    ------
+    PackInterrupted
+        When the child was ended by a signal (or this process got Ctrl-C).
+    ValueError, RuntimeError
+        The packing's own errors (a truncation allowing radii <= 0, a region too full).
+    """
+    data_path = Path(data_path)
+    part = data_path.with_name(data_path.name + ".part")
+    data_path.unlink(missing_ok=True)
+    part.unlink(missing_ok=True)
+    root = str(Path(__file__).resolve().parent.parent)
+    code = f"import sys; sys.path.insert(0, {root!r}); from decks.pack import _child; _child()"
+
+    def interrupted(how: str) -> PackInterrupted:
+        part.unlink(missing_ok=True)
+        return PackInterrupted(f"pack of {data_path} interrupted ({how}): not a failure; run "
+                               f"the workflow again to redo it")
+
+    try:
+        proc = subprocess.run([sys.executable, "-c", code, str(part)], input=json.dumps(params),
+                              capture_output=True, text=True, check=False)
+    except KeyboardInterrupt:  # subprocess.run has already stopped the child
+        raise interrupted("Ctrl-C") from None
+    rc = proc.returncode
+    if rc < 0 or rc in (128 + signal.SIGINT, 128 + signal.SIGTERM):
+        number = -rc if rc < 0 else rc - 128
+        try:
+            name = signal.Signals(number).name
+        except ValueError:
+            name = f"signal {number}"
+        raise interrupted(f"stopped by {name}")
+    if rc == _ERROR_STATUS:
+        err = json.loads(proc.stdout)
+        part.unlink(missing_ok=True)
+        raise _ERRORS[err["error"]](err["message"])
+    if rc != 0:
+        part.unlink(missing_ok=True)
+        raise RuntimeError(f"pack of {data_path}: its child process exited with status {rc}:\n"
+                           f"{proc.stderr[-2000:]}")
+    sys.stderr.write(proc.stderr)  # the packing's warnings, into the job's log
+    part.replace(data_path)
+    return json.loads(proc.stdout)

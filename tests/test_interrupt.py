@@ -1,8 +1,8 @@
 """Ctrl-C during a vibrate job, then the plain rerun (real Snakemake, real engine).
 
-Snakemake is started in its own process group and sent SIGINT there, as a terminal's
-Ctrl-C does (a shell's ``&`` would make it ignore SIGINT). The one system is not called
-``main`` and there is no ``figures:`` block: the figure choices come from the sweep.
+Snakemake is started in its own process group, with SIGINT at its default however pytest
+was started, and sent SIGINT there, as a terminal's Ctrl-C does. The one system is not
+called ``main`` and there is no ``figures:`` block: the figure choices come from the sweep.
 """
 
 from __future__ import annotations
@@ -15,10 +15,11 @@ import signal
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import yaml
 
-from analysis.figures import FIGURES
+from analysis.figure_registry import FIGURES
 from tests.conftest import ROOT
 from tests.test_workflow import WAVE_FIGURES
 
@@ -33,6 +34,27 @@ CONFIG = {
 
 def _snakemake(work):
     return [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"), "--cores", "2"]
+
+
+def as_from_a_terminal() -> None:
+    """``preexec_fn`` for a workflow a test stops by a signal: its own process group (the
+    one a terminal's Ctrl-C reaches) and SIGINT and SIGTERM at their defaults.
+
+    Ignored signals stay ignored across ``exec``, and a pytest started with SIGINT ignored
+    (``nohup … &``, ``cmd &`` in a non-interactive shell, some CI runners) would pass that
+    on: Snakemake would not see the Ctrl-C and would finish the workflow. Python's
+    ``restore_signals`` resets only SIGPIPE, SIGXFZ and SIGXFSZ.
+    """
+    os.setsid()
+    for number in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(number, signal.SIG_DFL)
+
+
+def ignores(pid: int, number: int) -> bool:
+    """Whether process ``pid`` ignores signal ``number`` (its SigIgn mask in /proc)."""
+    status = Path(f"/proc/{pid}/status").read_text()
+    mask = int(next(ln.split()[1] for ln in status.splitlines() if ln.startswith("SigIgn:")), 16)
+    return bool(mask >> (number - 1) & 1)
 
 
 def _state(work) -> dict[str, tuple[str, int]]:
@@ -68,7 +90,8 @@ def test_ctrl_c_then_plain_rerun_continues(tmp_path):
     runs = work / "results" / "strip" / "seed1"
     log = (work / "first.log").open("w")
     proc = subprocess.Popen(_snakemake(work), cwd=work, stdout=log, stderr=subprocess.STDOUT,
-                            start_new_session=True)
+                            preexec_fn=as_from_a_terminal)
+    assert not ignores(proc.pid, signal.SIGINT)
     deadline = time.time() + 240
     # wait for one finished vibrated point and another one still running
     while time.time() < deadline:
