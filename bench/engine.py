@@ -47,7 +47,6 @@ from io import BytesIO
 from pathlib import Path
 from typing import Any
 
-import jinja2
 import numpy as np
 import pandas as pd
 
@@ -56,6 +55,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from bench.common import RESULTS, relaxed_pile, scene_config, write_results  # noqa: E402
 from decks import stages  # noqa: E402
 from decks.engine import engine_command, engine_env, parse_log  # noqa: E402
+from decks.render import render  # noqa: E402
+from granwave import engines  # noqa: E402
 from granwave.plan import Point, vibrate_params  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -177,21 +178,20 @@ def _templates_at(rev: str, dest: Path) -> Path:
 
 def render_vibrate(templates: Path, params: dict[str, Any], restart: Path) -> str:
     """The vibrate deck of ``params`` as the stage renders it, from ``templates``."""
-    env = jinja2.Environment(loader=jinja2.FileSystemLoader(templates),
-                             undefined=jinja2.StrictUndefined, keep_trailing_newline=True)
-    engine = params["engine"]["name"]
-    return env.get_template(stages.DECKS[engine]["vibrate"]).render(**{
-        **stages._deck_context(params),
+    rec = engines.engine(params["engine"]["name"])
+    return render(rec.template("vibrate"), {
+        **stages.deck_context(params),
         "restart_file": str(restart.resolve()),
         "series_file": "series.txt",
-        "dump_file": "dump.lammpstrj.gz" if engine == "lammps" else "dump.lammpstrj",
+        "dump_file": "dump.lammpstrj.gz" if rec.gzip_dump else "dump.lammpstrj",
+        "final_file": "final.restart",
         "thermo_every": params["steps_per_period"],
         "resume": 0,
-    })
+    }, folder=templates)
 
 
 def bare_deck(params: dict[str, Any], restart: Path) -> str:
-    ctx = stages._deck_context(params)
+    ctx = stages.deck_context(params)
     return BARE[params["engine"]["name"]].format(
         restart=restart.resolve(), steps=params["steps"], **params["contact"],
         **{k: ctx[k] for k in ("skin", "gravity", "amplitude", "period", "timestep",
@@ -279,7 +279,7 @@ def run_deck(deck: str, engine: str, how: str, workdir: Path,
     dump = workdir / "dump.lammpstrj"
     if dump.exists():  # LIGGGHTS: the stage compresses the plain dump after the run
         start = time.perf_counter()
-        stages._gzip(dump, workdir / "dump.lammpstrj.gz")
+        stages.compress(dump, workdir / "dump.lammpstrj.gz")
         out["post_s"] = time.perf_counter() - start
     return out
 

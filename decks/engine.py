@@ -15,6 +15,9 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from granwave import engines
+from granwave.engines import Engine
+
 
 class EngineError(RuntimeError):
     """The engine failed, blew up, lost atoms or wrote non-finite numbers; names the log."""
@@ -58,43 +61,49 @@ def _tool(name: str) -> str:
 
 
 @functools.cache
-def _wheel_lmp() -> tuple[str, str] | None:
-    """The lammps wheel's own ``lmp`` binary and its MPICH library folder, or None.
+def _wheel_binary(package: str, executable: str) -> tuple[str, str] | None:
+    """The PyPI ``package``'s own ``executable`` and its MPICH library folder, or None.
 
-    The wheel's ``bin/lmp`` is a Python entry point that only puts that folder on
+    The lammps wheel's ``bin/lmp`` is a Python entry point that only puts that folder on
     ``LD_LIBRARY_PATH`` and starts the binary: 0.03–0.04 s per start (bench/engine.py).
     """
-    spec = importlib.util.find_spec("lammps")
+    spec = importlib.util.find_spec(package)
     try:
         mpi = next(p for p in importlib.metadata.files("mpich") or () if "libmpi.so" in str(p))
     except (importlib.metadata.PackageNotFoundError, StopIteration):
         return None
-    exe = Path(spec.submodule_search_locations[0]) / "lmp" if spec else None
+    exe = Path(spec.submodule_search_locations[0]) / executable if spec else None
     return (str(exe), str(Path(mpi.locate()).parent.resolve())) if exe and exe.exists() else None
 
 
+def _wheel(rec: Engine) -> tuple[str, str] | None:
+    return _wheel_binary(rec.wheel, rec.executable) if rec.wheel else None
+
+
 def engine_command(engine: str, ranks: int) -> list[str]:
-    """The command line that starts ``engine`` (lammps: the pinned PyPI wheel's ``lmp``,
-    under its MPICH ``mpirun`` for several ranks; liggghts: Debian's ``liggghts``)."""
-    if engine == "liggghts":
-        exe = shutil.which("liggghts")
-        if not exe:
-            raise EngineError("LIGGGHTS not found: apt-get install -y liggghts")
-        return [exe]
-    wheel = _wheel_lmp()
-    lmp = [wheel[0] if wheel else _tool("lmp")]
-    return lmp if ranks == 1 else [_tool("mpirun"), "-np", str(ranks), *lmp]
+    """The command line that starts ``engine`` (granwave/engines.py): a wheel's own binary
+    (lammps), else the executable beside this interpreter or on PATH (Debian's liggghts);
+    under ``mpirun`` for several ranks."""
+    rec = engines.engine(engine)
+    if wheel := _wheel(rec):
+        exe = [wheel[0]]
+    else:
+        local = Path(sys.executable).parent / rec.executable
+        found = str(local) if local.exists() else shutil.which(rec.executable)
+        if not found:
+            raise EngineError(f"{engine}: '{rec.executable}' not found beside "
+                              f"{sys.executable} or on PATH ({rec.install})")
+        exe = [found]
+    return exe if ranks == 1 else [_tool("mpirun"), "-np", str(ranks), *exe]
 
 
 def engine_env(engine: str) -> dict[str, str]:
-    """The environment ``engine`` runs in: the wheel's MPICH on ``LD_LIBRARY_PATH`` for
-    lammps; for liggghts (one rank), Open MPI as a singleton that starts no ``orted`` and
-    opens no network transports, which saves about 0.3 s per start (bench/engine.py)."""
-    env = dict(os.environ)
-    if engine == "liggghts":
-        env.update(OMPI_MCA_ess_singleton_isolated="1", OMPI_MCA_btl="self",
-                   OMPI_MCA_pml="ob1")
-    elif wheel := _wheel_lmp():
+    """The environment ``engine`` runs in: its record's variables (for liggghts, Open MPI
+    as a singleton, about 0.3 s less per start), and a wheel's MPICH on
+    ``LD_LIBRARY_PATH``."""
+    rec = engines.engine(engine)
+    env = {**os.environ, **rec.env}
+    if wheel := _wheel(rec):
         env["LD_LIBRARY_PATH"] = os.pathsep.join(
             p for p in (env.get("LD_LIBRARY_PATH"), wheel[1]) if p)
     return env
@@ -171,9 +180,8 @@ def run_engine(
         if not keep:  # a resumed run appends to its products
             path.unlink(missing_ok=True)
         path.with_name(path.name + ".incomplete").unlink(missing_ok=True)
-    cmd = [*engine_command(engine, ranks), "-in", deck.name, "-log", str(log), "-screen", "none"]
-    if engine == "lammps":
-        cmd.append("-nocite")
+    cmd = [*engine_command(engine, ranks), "-in", deck.name, "-log", str(log), "-screen", "none",
+           *engines.engine(engine).extra_args]
     start = time.perf_counter()
     def interrupted(how: str) -> EngineInterrupted:
         if not resumable:

@@ -19,6 +19,7 @@ import numpy as np
 from decks import pack as packing
 from decks.engine import EngineError, EngineInterrupted, mark_incomplete, run_engine
 from decks.render import render
+from granwave import engines
 from granwave.formats import (
     SERIES_COLUMNS,
     iter_tables,
@@ -30,15 +31,9 @@ from granwave.scene import max_speed, mean_disk_area
 
 #: Steps between checks of the blow-up guard.
 GUARD_EVERY = 1000
-#: Deck templates and the deck file suffix of each engine.
-DECKS = {
-    "lammps": {"relax": "relax.lmp.j2", "vibrate": "vibrate.lmp.j2", "suffix": ".lmp"},
-    "liggghts": {"relax": "liggghts/relax.lig.j2", "vibrate": "liggghts/vibrate.lig.j2",
-                 "suffix": ".lig"},
-}
 
 
-def _gzip(src: Path, dst: Path) -> None:
+def compress(src: Path, dst: Path) -> None:
     """Compress ``src`` into ``dst`` (written under a temporary name), then remove ``src``."""
     tmp = dst.with_name(dst.name + ".tmp")
     with src.open("rb") as fin, gzip.open(tmp, "wb", compresslevel=6) as fout:
@@ -53,7 +48,7 @@ def _relative(path: Path, workdir: Path) -> str:
     return os.path.relpath(Path(path).resolve(), Path(workdir).resolve())
 
 
-def _deck_context(params: dict[str, Any]) -> dict[str, Any]:
+def deck_context(params: dict[str, Any]) -> dict[str, Any]:
     return {
         **params,
         "skin": 0.2 * params["particles"]["radius_mean"],
@@ -79,10 +74,11 @@ def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, A
     """
     workdir.mkdir(parents=True, exist_ok=True)
     engine = params["engine"]["name"]
-    deck = (workdir / "relax").with_suffix(DECKS[engine]["suffix"])
+    rec = engines.engine(engine)
+    deck = workdir / rec.deck_file("relax")
     restart = workdir / "relax.restart"
-    deck.write_text(render(DECKS[engine]["relax"], {
-        **_deck_context(params),
+    deck.write_text(render(rec.template("relax"), {
+        **deck_context(params),
         "data_file": _relative(data_file, workdir),
         "restart_file": restart.name,
     }))
@@ -214,9 +210,10 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     (workdir / "summary.json").unlink(missing_ok=True)
     write_json(workdir / "params.json", params)
     engine = params["engine"]["name"]
+    rec = engines.engine(engine)
     series_part, final_part = workdir / "series.part", workdir / "final.restart.part"
-    # LIGGGHTS writes plain text dumps; they are compressed once the run has succeeded
-    dump_part = workdir / ("dump.part.gz" if engine == "lammps" else "dump.part")
+    # an engine that writes plain text dumps has them compressed once the run has succeeded
+    dump_part = workdir / rec.dump_part
     # what the engine writes, and the names it gets once the run has succeeded
     parts = {"series": series_part, "dump": dump_part, "final": final_part}
     finals = {"series": workdir / "series.txt", "dump": workdir / "dump.lammpstrj.gz",
@@ -236,9 +233,9 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
             old.unlink(missing_ok=True)
         if params.get("checkpoint_every"):
             write_json(workdir / "checkpoint.json", params)
-    deck = (workdir / "vibrate").with_suffix(DECKS[engine]["suffix"])
-    deck.write_text(render(DECKS[engine]["vibrate"], {
-        **_deck_context(params),
+    deck = workdir / rec.deck_file("vibrate")
+    deck.write_text(render(rec.template("vibrate"), {
+        **deck_context(params),
         "restart_file": _relative(restart, workdir),
         "series_file": series_part.name,
         "dump_file": dump_part.name,
@@ -293,10 +290,10 @@ def _publish(parts: dict[str, Path], finals: dict[str, Path], params: dict[str, 
     except EngineError:
         mark_incomplete(list(parts.values()))
         raise
-    if engine == "lammps":
+    if engines.engine(engine).gzip_dump:
         parts["dump"].replace(finals["dump"])
     else:
-        _gzip(parts["dump"], finals["dump"])
+        compress(parts["dump"], finals["dump"])
     parts["series"].replace(finals["series"])
     parts["final"].replace(finals["final"])
     # the engine restarts and their checkpoint.json

@@ -13,8 +13,7 @@ import numpy as np
 
 from decks.engine import run_engine
 from decks.render import render
-from decks.stages import DECKS
-from granwave import physics
+from granwave import engines, physics
 
 #: Columns of the verification dump, in order.
 COLUMNS = ("id", "radius", "mass", "x", "y", "vx", "vy", "omegaz")
@@ -36,10 +35,10 @@ def run_disks(
 
     workdir.mkdir(parents=True, exist_ok=True)
     engine = params["engine"]["name"]
-    deck = (workdir / "disks").with_suffix(DECKS[engine]["suffix"])
+    rec = engines.engine(engine)
+    deck = workdir / rec.deck_file("disks")
     out = workdir / "disks.dump"
-    template = "disks.lmp.j2" if engine == "lammps" else "liggghts/disks.lig.j2"
-    deck.write_text(render(template, {
+    deck.write_text(render(rec.template("disks"), {
         **params, "gravity": gravity, "moving": False, "wall": wall, "disks": disks,
         "legacy_wall": legacy_wall, "W": box[0], "H": box[1],
         "skin": 0.2 * min(d["radius"] for d in disks), "every": every, "steps": steps,

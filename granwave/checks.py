@@ -12,6 +12,7 @@ import math
 from typing import Any
 
 from granwave import physics
+from granwave.engines import ENGINES, engine
 from granwave.figure_choices import FIGURE_GAMMAS
 from granwave.runs import INDEPENDENT, point_key
 from granwave.scene import (
@@ -129,23 +130,25 @@ def _system_problems(cfg: dict[str, Any]) -> list[str]:
 
 
 def _engine_problems(cfg: dict[str, Any]) -> list[str]:
-    """What the chosen engine cannot do: a frame, checkpoints, ranks."""
+    """What the chosen engine cannot do (granwave/engines.py): a frame, checkpoints, ranks."""
     problems: list[str] = []
-    eng = cfg["engine"]
-    if eng["name"] == "liggghts" and eng["frame"] == "lab":
-        problems.append("config key 'engine.frame' = 'lab' is impossible with liggghts: its "
-                        "primitive walls cannot move (use plate or auto)")
+    eng, rec = cfg["engine"], engine(cfg["engine"]["name"])
+    if eng["frame"] != "auto" and eng["frame"] not in rec.frames:
+        problems.append(f"config key 'engine.frame' = {eng['frame']!r} is impossible with "
+                        f"{rec.name}: {rec.frames_why} (use {' or '.join(rec.frames)} or auto)")
     if cfg["vibrate"]["checkpoint_periods"] > 0:
-        if eng["name"] != "lammps":
+        if not rec.checkpoints:
+            able = " or ".join(n for n, e in ENGINES.items() if e.checkpoints)
             problems.append(f"config key 'vibrate.checkpoint_periods' = "
                             f"{cfg['vibrate']['checkpoint_periods']!r}: checkpoints need the "
-                            "lammps engine")
+                            f"{able} engine")
         elif eng["frame"] == "lab":
             problems.append("config key 'engine.frame' = 'lab' cannot be checkpointed: a "
                             "restarted wiggle restarts its phase (use plate or auto)")
-    if eng["name"] == "liggghts" and eng["mpi_ranks"] != 1:
-        problems.append(f"config key 'engine.mpi_ranks' = {eng['mpi_ranks']!r}: the liggghts "
-                        "engine runs on one rank")
+    if rec.max_ranks is not None and eng["mpi_ranks"] > rec.max_ranks:
+        ranks = "one rank" if rec.max_ranks == 1 else f"at most {rec.max_ranks} ranks"
+        problems.append(f"config key 'engine.mpi_ranks' = {eng['mpi_ranks']!r}: the "
+                        f"{rec.name} engine runs on {ranks}")
     return problems
 
 

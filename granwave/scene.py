@@ -12,7 +12,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from granwave import physics
+from granwave import engines, physics
 
 #: The measured speed-against-error front of the timestep (package data, written by
 #: bench/timestep.py).
@@ -86,10 +86,12 @@ def timestep_for_accuracy(accuracy: float, front: Path = FRONT_PATH) -> tuple[fl
 
 def engine_frame(engine: dict[str, Any], checkpointed: bool = False) -> str:
     """The resolved frame ("lab" or "plate") of an ``engine`` config section: auto is the
-    plate frame for LIGGGHTS and for checkpointed runs, else the lab frame."""
+    lab frame where the engine can run it (granwave/engines.py; LAMMPS) and the run is not
+    checkpointed, else the plate frame."""
     if engine["frame"] != "auto":
         return engine["frame"]
-    return "plate" if engine["name"] == "liggghts" or checkpointed else "lab"
+    lab = "lab" in engines.engine(engine["name"]).frames and not checkpointed
+    return "lab" if lab else "plate"
 
 
 def shortest_contact(cfg: dict[str, Any]) -> float:

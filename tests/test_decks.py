@@ -7,7 +7,7 @@ import pytest
 
 from decks import pack as packing
 from decks.render import render
-from decks.stages import _deck_context
+from decks.stages import deck_context
 from granwave.config import load_config
 from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import tiny_config
@@ -55,7 +55,7 @@ def test_overfull_region_fails_clearly():
 def test_vibrate_deck_renders_the_physics():
     cfg = load_config(tiny_config())
     params = vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0))
-    deck = render("vibrate.lmp.j2", {**_deck_context(params), "restart_file": "r",
+    deck = render("vibrate.lmp.j2", {**deck_context(params), "restart_file": "r",
                                      "series_file": "s", "dump_file": "d", "thermo_every": 10,
                                      "resume": 0, "final_file": "f"})
     assert "{{" not in deck and "{%" not in deck
@@ -64,7 +64,7 @@ def test_vibrate_deck_renders_the_physics():
     assert "fix             move all nve/sphere disc" in deck
     assert "reset_timestep  0" in deck
     assert deck.rstrip().endswith("write_restart   f")  # the continuation chain's state
-    relax = render("relax.lmp.j2", {**_deck_context(relax_params(cfg, "tiny", 1)),
+    relax = render("relax.lmp.j2", {**deck_context(relax_params(cfg, "tiny", 1)),
                                     "data_file": "p", "restart_file": "r"})
     assert "pair_style      gran/hooke/history 10000000.0 10000000.0 10000.0 0.0 0.2 0" in relax
     assert "boundary        p fm p" in relax

@@ -9,6 +9,7 @@ import pytest
 from decks import stages
 from decks.engine import run_engine
 from decks.render import render
+from granwave import engines
 from granwave.config import load_config
 from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import ENGINES, tiny_config
@@ -29,8 +30,8 @@ def test_series_p_is_the_walls_force(tmp_path, engine, frame):
     stages.pack(pile, tmp_path / "pack.data", tmp_path / "pack.json")
     stages.relax(pile, tmp_path / "pack.data", tmp_path / "relax")
     params = vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0))
-    deck = render(stages.DECKS[engine]["vibrate"], {
-        **stages._deck_context(params),
+    deck = render(engines.engine(engine).template("vibrate"), {
+        **stages.deck_context(params),
         "restart_file": str(tmp_path / "relax" / "relax.restart"), "series_file": "series.txt",
         "dump_file": "dump.lammpstrj" + (".gz" if engine == "lammps" else ""),
         "thermo_every": params["steps_per_period"], "resume": 0, "final_file": "final.restart"})

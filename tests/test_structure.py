@@ -80,3 +80,16 @@ def test_granwave_imports_neither_decks_nor_analysis():
 def test_no_granwave_module_is_over_about_400_lines():
     sizes = {p.name: len(p.read_text().splitlines()) for p in (ROOT / "granwave").glob("*.py")}
     assert {n: s for n, s in sizes.items() if s > 420} == {}
+
+
+def test_each_engine_is_one_record_with_its_decks():
+    """A config's engine.name is a record of granwave/engines.py, and each record's template
+    folder holds the three decks the stages and the verification render."""
+    from granwave.engines import ENGINES
+    from granwave.schema import schema
+
+    names = schema()["properties"]["engine"]["properties"]["name"]["enum"]
+    assert sorted(names) == sorted(ENGINES)
+    for rec in ENGINES.values():
+        for deck in ("relax", "vibrate", "disks"):
+            assert (ROOT / "templates" / rec.template(deck)).is_file(), (rec.name, deck)

@@ -11,8 +11,9 @@ import pytest
 from decks import pack as packing
 from decks import stages
 from decks.render import render
-from decks.stages import _deck_context
+from decks.stages import deck_context
 from decks.verification import run_disks
+from granwave import engines
 from granwave.config import load_config
 from granwave.plan import Point, relax_params, vibrate_params
 from tests.conftest import ENGINES, tiny_config
@@ -104,10 +105,10 @@ def _decks(engine: str, frame: str, walls: str) -> tuple[str, str]:
     cfg = load_config(tiny_config(systems={"tiny": system}, engine={"name": engine,
                                                                       "frame": frame}))
     params = vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0))
-    names = stages.DECKS[engine]
-    relax = render(names["relax"], {**_deck_context(relax_params(cfg, "tiny", 1)),
+    rec = engines.engine(engine)
+    relax = render(rec.template("relax"), {**deck_context(relax_params(cfg, "tiny", 1)),
                                     "data_file": "p", "restart_file": "r"})
-    vibrate = render(names["vibrate"], {**_deck_context(params), "restart_file": "r",
+    vibrate = render(rec.template("vibrate"), {**deck_context(params), "restart_file": "r",
                                         "series_file": "s", "dump_file": "d",
                                         "thermo_every": 10, "resume": 0, "final_file": "f"})
     return _commands(relax), _commands(vibrate)
