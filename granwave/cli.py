@@ -12,24 +12,16 @@ from __future__ import annotations
 
 import sys
 
-from granwave.yamlio import YamlError, config_entries, duplicate_overrides, read_config_file
+from granwave.yamlio import (
+    YamlError,
+    config_entries,
+    duplicate_overrides,
+    option_values,
+    read_config_file,
+)
 
 #: A key Snakemake's --config accepts (its own rule).
 _KEY_RULE = "a letter or _, then letters, digits, _ or -"
-
-
-def _configfiles(argv: list[str]) -> list[str]:
-    files, taking = [], False
-    for arg in argv:
-        if arg in ("--configfile", "--configfiles"):
-            taking = True
-        elif arg.startswith("--configfile="):
-            files.append(arg.split("=", 1)[1])
-        elif arg.startswith("-"):
-            taking = False
-        elif taking:
-            files.append(arg)
-    return files
 
 
 def _nested(key: str, value: str) -> str:
@@ -44,7 +36,7 @@ def _nested(key: str, value: str) -> str:
 def argv_problems(argv: list[str]) -> list[str]:
     """Problems Snakemake would only report as a traceback, or not at all."""
     problems = []
-    for path in _configfiles(argv):
+    for path in option_values(argv, "--configfile", "--configfiles"):
         try:
             read_config_file(path)
         except YamlError as err:

@@ -144,17 +144,23 @@ def duplicate_overrides(entries: list[str]) -> list[str]:
     return problems
 
 
-def config_entries(argv: list[str]) -> list[str]:
-    """The ``key=value`` entries of ``--config`` / ``-C`` in a Snakemake command line."""
-    entries, taking = [], False
+def option_values(argv: list[str], *names: str) -> list[str]:
+    """The values given to the options ``names`` in a command line: every argument after
+    ``--opt`` up to the next option, or the one value of ``--opt=a``."""
+    values, taking = [], False
     for arg in argv:
-        if arg in ("--config", "-C"):
+        if arg in names:
             taking = True
-        elif arg.startswith("--config="):
-            entries.append(arg.split("=", 1)[1])
-            taking = True
+        elif arg.startswith("--") and arg.split("=", 1)[0] in names and "=" in arg:
+            values.append(arg.split("=", 1)[1])  # argparse: one value in this form
+            taking = False
         elif arg.startswith("-"):
             taking = False
         elif taking:
-            entries.append(arg)
-    return entries
+            values.append(arg)
+    return values
+
+
+def config_entries(argv: list[str]) -> list[str]:
+    """The ``key=value`` entries of ``--config`` / ``-C`` in a Snakemake command line."""
+    return option_values(argv, "--config", "-C")
