@@ -1,5 +1,7 @@
-"""Sweep-level wave measurements: the onset Γ per frequency and branch, and the
-dispersion relation λ / H against f √(H/g).
+"""The sweep level: the per-run observables gathered into tables (:func:`aggregate`, one
+row per run, the correlation table, the mean and spread over seeds: :func:`ensemble`), and
+the wave measurements across runs: the onset Γ per frequency and branch, and the dispersion
+relation λ / H against f √(H/g).
 
 Onset: :func:`analysis.onset.fit_onset` on the surface pattern's amplitude in a band
 (f/2: ``wave_amplitude_half``, f/4: ``wave_amplitude_quarter``, with their spreads over
@@ -18,10 +20,14 @@ measure of an f/2 → f/4 change, which is no onset from a flat layer.
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pandas as pd
 
+from analysis.fields import FIELD_NAMES
 from analysis.onset import fit_onset
+from granwave.formats import read_json
 
 #: Band → (amplitude column, spread column) of the aggregate table.
 BANDS = {"f/2": ("wave_amplitude_half", "wave_amplitude_half_spread"),
@@ -144,3 +150,62 @@ def dispersion(table: pd.DataFrame, gravity: float) -> pd.DataFrame:
     w["resolved"] = ~(w["n"] < MIN_RESOLVED_MODE)
     return w[["system", "branch", "seed", "f", "Gamma", "wave_state", "H", "f_H",
               "lambda_over_H", "lambda_min_over_H", "lambda_max_over_H", "n", "resolved"]]
+
+
+#: Per-run scalars whose mean and spread over seeds the ensemble table reports.
+ENSEMBLE_COLUMNS = ("tau_over_T", "tau_floor_over_T", "peak_U", "collision_velocity",
+                    "wave_amplitude", "wave_amplitude_half", "wave_amplitude_quarter",
+                    "wave_wavelength", "transient_over_T", *(f"r_{n}" for n in FIELD_NAMES))
+
+
+def ensemble(table: pd.DataFrame) -> pd.DataFrame:
+    """Mean, standard deviation and standard error over seeds of each (system, f, Γ)."""
+    cols = [c for c in ENSEMBLE_COLUMNS if c in table]
+    if "branch" not in table:
+        table = table.assign(branch="independent")
+    groups = table.groupby(["system", "branch", "f", "Gamma"])
+    out = groups[cols].agg(["mean", "std", "count"])
+    out.columns = [f"{c}_{stat}" for c, stat in out.columns]
+    for c in cols:
+        out[f"{c}_sem"] = out[f"{c}_std"] / np.sqrt(out[f"{c}_count"])
+    out["seeds"] = groups["seed"].nunique()
+    out["wave_states"] = groups["wave_state"].agg(lambda s: "/".join(sorted(set(s))))
+    return out.reset_index()
+
+
+def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
+              ensemble_csv: Path, onset_csv: Path | None = None,
+              dispersion_csv: Path | None = None) -> pd.DataFrame:
+    """One row per run (``out_csv``, with the r sensitivity columns ``r_<field>_a1`` …),
+    the Γ × field correlation table (``corr_csv``), the mean and spread over seeds
+    (``ensemble_csv``), and the wave onsets (:func:`onsets`) and dispersion
+    (:func:`dispersion`).
+
+    Parameters
+    ----------
+    obs_files : list of pathlib.Path
+        The runs' observables.json (:func:`analysis.pipeline.analyse_run`).
+    out_csv, corr_csv, ensemble_csv : pathlib.Path
+        Where the three tables go.
+    onset_csv, dispersion_csv : pathlib.Path, optional
+        Where the onset and dispersion tables go; not written if omitted.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The per-run table (``out_csv``'s rows).
+    """
+    table = pd.DataFrame([read_json(p) for p in obs_files])
+    table = table.sort_values(["system", "branch", "seed", "f", "Gamma"]).reset_index(drop=True)
+    table.to_csv(out_csv, index=False)
+    cols = [f"r_{n}" for n in FIELD_NAMES] + [f"r_{n}_std" for n in FIELD_NAMES]
+    corr = table.loc[table["n_correlation_collisions"] > 0,
+                     ["system", "branch", "seed", "f", "Gamma", "transient_over_T",
+                      "n_correlation_collisions", *cols]]
+    corr.to_csv(corr_csv, index=False)
+    ensemble(table).to_csv(ensemble_csv, index=False)
+    if onset_csv is not None:
+        onsets(table).to_csv(onset_csv, index=False)
+    if dispersion_csv is not None:
+        dispersion(table, float(table["gravity"].iloc[0])).to_csv(dispersion_csv, index=False)
+    return table

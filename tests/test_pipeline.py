@@ -80,9 +80,8 @@ def _frame(step: int) -> str:
     return "\n".join(head + rows) + "\n"
 
 
-@pytest.fixture(scope="module")
-def planted(tmp_path_factory) -> Path:
-    d = tmp_path_factory.mktemp("planted_run")
+def plant_run(d: Path) -> Path:
+    """Write the planted run (params.json, series.txt, the dump) into the folder ``d``."""
     params = {"Gamma": 3.0, "f": 1 / PERIOD, "W": WIDTH, "N": BINS * 4, "system": "main",
               "seed": 1, "peak_plate_speed": V0, "dump_every": DUMP_EVERY,
               "steps_per_period": SPP, "timestep": TIMESTEP, "gravity": G,
@@ -93,6 +92,11 @@ def planted(tmp_path_factory) -> Path:
         for step in range(0, PERIODS * SPP + 1, DUMP_EVERY):
             fh.write(_frame(step))
     return d
+
+
+@pytest.fixture(scope="module")
+def planted(tmp_path_factory) -> Path:
+    return plant_run(tmp_path_factory.mktemp("planted_run"))
 
 
 OPTS = {"bin_width": WIDTH / BINS, "transient": 1, "min_steady_periods": 3, "n_collisions": 3,

@@ -1,0 +1,360 @@
+"""The per-run observables, each in one place, and their ordered registry :data:`OBSERVABLES`.
+
+An observable is a subclass of :class:`Observable` (after MDAnalysis's ``AnalysisBase``:
+``_prepare`` / ``_single_frame`` / ``_conclude``): it names the files it writes
+(``files``, names from :mod:`granwave.formats`), may ask for a per-frame step during the
+one streaming pass over the dump (:meth:`Observable.prepare`), and concludes from the run's
+:class:`analysis.context.RunContext` with a :class:`Result`: its tables, file name → table,
+and its scalars for observables.json. :func:`analysis.pipeline.analyse_run` makes a fresh
+instance of each registered class per run, writes every table with its file's writer and
+the scalars of all of them, in registry order, into observables.json;
+:data:`analysis.pipeline.RUN_OUTPUTS` is derived from the declared files
+(:func:`declared_files`).
+
+Adding an observable: a subclass here (or anywhere) and its class in :data:`OBSERVABLES`
+(or ``OBSERVABLES + (MyObservable,)`` passed to ``analyse_run(..., observables=...)``).
+What each one measures, and why so: :mod:`analysis.pipeline`'s docstring.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar
+
+import numpy as np
+import pandas as pd
+
+from analysis import events as ev
+from analysis import flight as fl
+from analysis import waves
+from analysis.context import FrameStep, RunContext
+from analysis.fields import FIELD_NAMES, bin_edges
+from analysis.readers import Frame
+from analysis.stats import VelocityAutocorrelation, above_floor, aligned_decay, half_life, pearson
+from granwave.formats import C_T, FIELDS, FLIGHTS, R_TABLE, U_A, U_P
+
+#: Fewer bins than this make the field correlations meaningless (the narrow tube has
+#: 2–3): they are then NaN; the wave state needs waves.MIN_BINS, else "undetermined".
+MIN_BINS = 4
+
+#: Snapshot shifts of the r sensitivity table: (t_a later by, t_b earlier by).
+R_SHIFTS = ((0, 0), (1, 0), (2, 0), (0, 1), (0, 2))
+
+#: A table as an observable returns it: a DataFrame (``.csv``), a mapping of names to
+#: arrays (``.npz``) or a JSON-able mapping (``.json``).
+Table = pd.DataFrame | Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Result:
+    """What one observable concludes with.
+
+    Attributes
+    ----------
+    tables : dict of str to Table
+        File name (one of the observable's ``files``) → its table.
+    scalars : dict
+        Entries of observables.json (units in their names: ``_over_T``, or v0, cm, s).
+    """
+
+    tables: dict[str, Table] = field(default_factory=dict)
+    scalars: dict[str, Any] = field(default_factory=dict)
+
+
+class Observable:
+    """One per-run observable; a fresh instance per run.
+
+    Subclasses set :attr:`files` and override :meth:`conclude`, and :meth:`prepare` where
+    they need a per-frame step.
+    """
+
+    #: The files :meth:`conclude` returns tables for (names from granwave.formats).
+    files: ClassVar[tuple[str, ...]] = ()
+
+    def prepare(self, params: dict[str, Any], opts: dict[str, Any]) -> FrameStep | None:
+        """Before the streaming pass: the per-frame step to feed (default: none).
+
+        Parameters
+        ----------
+        params : dict
+            The run's resolved parameters (``params.json``).
+        opts : dict
+            The ``analysis`` section of the config.
+        """
+        return None
+
+    def conclude(self, ctx: RunContext) -> Result:
+        """The observable's tables and scalars over the run's analysed part."""
+        raise NotImplementedError
+
+
+def declared_files(observables: Sequence[type[Observable]]) -> tuple[str, ...]:
+    """The files ``observables`` write, in registry order; a file declared twice raises
+    ValueError."""
+    names = tuple(name for obs in observables for name in obs.files)
+    twice = sorted({n for n in names if names.count(n) > 1})
+    if twice:
+        raise ValueError(f"files declared by more than one observable: {twice}")
+    return names
+
+
+def _mean_err(values: np.ndarray) -> tuple[float, float]:
+    """Mean and standard error of the finite entries (NaN if none)."""
+    v = np.asarray(values, float)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return float("nan"), float("nan")
+    err = float(v.std(ddof=1) / np.sqrt(v.size)) if v.size > 1 else float("nan")
+    return float(v.mean()), err
+
+
+class RunSummary(Observable):
+    """The run's identity, its analysed span, the landings and the steady window; U(t) and
+    p(t) (``U_p.csv``: U / v0, p per width in dyn/cm, heights in cm)."""
+
+    files = (U_P,)
+
+    def conclude(self, ctx: RunContext) -> Result:
+        p, s, t = ctx.params, ctx.series, ctx.t
+        table = pd.DataFrame({"t": t, "t_over_T": t / ctx.period, "U": ctx.u,
+                              "p_per_width": s["p"] / p["W"], "y_plate": s["y_plate"],
+                              "com_y": s["com_y"]})
+        scalars = {
+            "system": p["system"], "seed": p["seed"], "Gamma": p["Gamma"], "f": p["f"],
+            "branch": p.get("branch", "independent"), "gravity": p["gravity"],
+            "analysed_periods": float(t[-1] / ctx.period), "n_landings": len(ctx.found),
+            **ctx.steady.summary(),
+        }
+        return Result({U_P: table}, scalars)
+
+
+class Collisions(Observable):
+    """Peak U, the collision velocity (/ v0), the rise lags and the collision period of the
+    steady landings; per frame, the landing layer's mean v_y (cm/s)."""
+
+    def prepare(self, params: dict[str, Any], opts: dict[str, Any]) -> FrameStep:
+        self._width, self._bin_width = params["W"], opts["bin_width"]
+        self._depth = 4.0 * params["particles"]["radius_mean"]  # two mean diameters
+        self._bottom_vy: list[float] = []
+        return self._frame
+
+    def _frame(self, fr: Frame, fields: Mapping[str, np.ndarray]) -> None:
+        self._bottom_vy.append(ev.bottom_layer_vy(fr.x, fr.y, fr.vy, fr.mass, self._width,
+                                                  self._bin_width, self._depth))
+
+    def conclude(self, ctx: RunContext) -> Result:
+        t, u, steady, period = ctx.t, ctx.u, ctx.chosen, ctx.period
+        ok = ctx.idx_b >= 0
+        idx_b = ctx.idx_b[ok]
+        starts = np.array([c.start for c in steady], int)[ok]
+        v_coll = ev.collision_velocity(
+            t[starts], ctx.snapshots.steps[idx_b] * ctx.params["timestep"],
+            np.array(self._bottom_vy)[idx_b], ctx.series["v_plate"][starts],
+            ctx.params["gravity"]) / ctx.v0
+        peaks_t = t[[c.peak for c in steady]]
+        lag = np.abs(ev.rise_times(t, u, steady) - peaks_t) if steady else np.array([])
+        obs: dict[str, Any] = {
+            "n_collisions": len(steady),
+            "collision_period_over_T": (float(np.median(np.diff(peaks_t)) / period)
+                                        if len(steady) > 1 else float("nan")),
+            "rise_lag_max_over_T": float(lag.max() / period) if lag.size else float("nan"),
+            "rise_lag_median_over_T": (float(np.median(lag) / period) if lag.size
+                                       else float("nan")),
+            "n_collision_velocity": int(v_coll.size),
+        }
+        obs["peak_U"], obs["peak_U_err"] = _mean_err(np.array([u[c.u_peak] for c in steady]))
+        obs["collision_velocity"], obs["collision_velocity_err"] = _mean_err(v_coll)
+        return Result({}, obs)
+
+
+class Decay(Observable):
+    """U_a(t) from each steady U peak to the next landing's start (``U_a.csv``); τ and
+    τ_floor (s and periods)."""
+
+    files = (U_A,)
+
+    def conclude(self, ctx: RunContext) -> Result:
+        t, period = ctx.t, ctx.period
+        dt = float(np.median(np.diff(t)))
+        starts = np.array([c.u_peak for c in ctx.chosen], int)
+        u_a, count, segs = aligned_decay(ctx.u, starts, np.array(ctx.next_start, int))
+        lags = np.arange(u_a.size) * dt
+        floor = above_floor(segs)
+        with np.errstate(invalid="ignore"):
+            u_floor = np.nanmean(floor, axis=0) if len(segs) else np.array([])
+        reach = lags[count >= max(1, len(segs) / 2)] if len(segs) else np.array([])
+        span = float(reach[-1] + dt) if reach.size else float("nan")
+        tau = half_life(reach, u_a[: reach.size]) if reach.size else float("nan")
+        tau_floor = half_life(reach, u_floor[: reach.size]) if reach.size else float("nan")
+        each = np.array([half_life(lags, seg) for seg in segs])
+        each_floor = np.array([half_life(lags, seg) for seg in floor])
+        table = pd.DataFrame({"t_over_T": lags / period, "U_a": u_a,
+                              "U_a_std": np.nanstd(segs, axis=0) if len(segs) else np.nan,
+                              "U_a_floor": u_floor, "n_segments": count})
+        obs = {"tau_over_T": tau / period, "tau": tau,
+               "tau_err_over_T": _mean_err(each)[1] / period if np.isfinite(tau) else np.nan,
+               "tau_censored": bool(np.isnan(tau) and len(segs) > 0),
+               "tau_lower_bound_over_T": span / period,
+               "tau_floor_over_T": tau_floor / period,
+               "tau_floor_err_over_T": _mean_err(each_floor)[1] / period,
+               "n_decay_segments": len(segs)}
+        return Result({U_A: table}, obs)
+
+
+class Correlations(Observable):
+    """r(V_x(t_a), field(t_b)) per field and per (t_a, t_b) shift (``r_table.csv``): the
+    mean over the landings where both snapshots exist, their spread and how many they are.
+
+    Only where the box has :data:`MIN_BINS` bins, Γ ≤ ``analysis.correlation_max_gamma``
+    and at least ``analysis.n_collisions`` steady landings; NaN otherwise.
+    """
+
+    files = (R_TABLE,)
+
+    def conclude(self, ctx: RunContext) -> Result:
+        opts = ctx.opts
+        spatial = bin_edges(ctx.params["W"], opts["bin_width"])[0] >= MIN_BINS
+        corr_ok = spatial and ctx.params["Gamma"] <= opts["correlation_max_gamma"]
+        n = len(ctx.chosen) if corr_ok and len(ctx.chosen) >= opts["n_collisions"] else 0
+        table = self._table(ctx.snapshots.fields, ctx.idx_b[:n], ctx.idx_a[:n])
+        obs: dict[str, Any] = {}
+        for row in table.itertuples():
+            suffix = {(0, 0): "", (1, 0): "_a1", (2, 0): "_a2", (0, 1): "_b1", (0, 2): "_b2"}[
+                (row.t_a_later, row.t_b_earlier)]
+            obs[f"r_{row.field}{suffix}"] = row.r
+            if not suffix:
+                obs[f"r_{row.field}_std"] = row.r_std
+        base = table[(table["t_a_later"] == 0) & (table["t_b_earlier"] == 0)]
+        obs["n_correlation_collisions"] = int(base["n_collisions"].iloc[0]) if len(base) else 0
+        return Result({R_TABLE: table}, obs)
+
+    @staticmethod
+    def _table(fields: Mapping[str, np.ndarray], idx_b: np.ndarray, idx_a: np.ndarray,
+               ) -> pd.DataFrame:
+        """One row per (field, shift) of :data:`R_SHIFTS`."""
+        rows = []
+        n = len(fields["Vx"])
+        for shift_a, shift_b in R_SHIFTS:
+            a, b = idx_a + shift_a, idx_b - shift_b
+            ok = (a < n) & (b >= 0)
+            for name in FIELD_NAMES:
+                r = np.array([pearson(fields["Vx"][i], fields[name][j])
+                              for i, j in zip(a[ok], b[ok], strict=True)])
+                rows.append({"field": name, "t_a_later": shift_a, "t_b_earlier": shift_b,
+                             "r": float(r.mean()) if r.size else np.nan,
+                             "r_std": float(r.std(ddof=1)) if r.size > 1 else np.nan,
+                             "n_collisions": int(r.size)})
+        return pd.DataFrame(rows)
+
+
+class Autocorrelation(Observable):
+    """c(t) and the single-particle c_fluct(t) (/ v0²) over steady origins, all and strobe
+    (``c_t.csv``); per frame, the disks' v_x / v0 with and without their bin's V_x."""
+
+    files = (C_T,)
+
+    def prepare(self, params: dict[str, Any], opts: dict[str, Any]) -> FrameStep:
+        self._width, self._v0 = params["W"], params["peak_plate_speed"]
+        self._n_bins, self._dx = bin_edges(params["W"], opts["bin_width"])
+        lag = int(round(opts["autocorrelation_periods"] * params["steps_per_period"]
+                        / params["dump_every"]))
+        self._acf, self._acf_fluct = VelocityAutocorrelation(lag), VelocityAutocorrelation(lag)
+        return self._frame
+
+    def _frame(self, fr: Frame, fields: Mapping[str, np.ndarray]) -> None:
+        b = np.floor(np.mod(fr.x, self._width) / self._dx).astype(int) % self._n_bins
+        self._acf.add(fr.vx / self._v0)
+        self._acf_fluct.add((fr.vx - fields["Vx"][b]) / self._v0)
+
+    def conclude(self, ctx: RunContext) -> Result:
+        p = ctx.params
+        out: dict[str, np.ndarray] = {}
+        for label, mask in (("", ctx.in_steady), ("_strobe", ctx.strobe)):
+            for name, acf in (("c", self._acf), ("c_fluct", self._acf_fluct)):
+                c, count = acf.result(mask)
+                out[f"{name}{label}"] = c
+                out[f"{name}{label}_norm"] = c / c[0] if c.size and c[0] > 0 else c * np.nan
+                out[f"n_origins{label}"] = count
+        lags = np.arange(self._acf.max_lag + 1) * p["dump_every"] * p["timestep"] * p["f"]
+        table = pd.DataFrame({"t_over_T": lags, **out})
+        origins = ctx.opts["autocorrelation_origins"]
+        chosen = "" if origins == "all" else "_strobe"
+        table["c"], table["c_norm"] = table[f"c{chosen}"], table[f"c{chosen}_norm"]
+        obs = {"c_origins": origins, "c0": float(table["c"].iloc[0]),
+               "c_fluct0": float(table[f"c_fluct{chosen}"].iloc[0]),
+               "c_n_origins": int(table[f"n_origins{chosen}"].iloc[0])}
+        return Result({C_T: table}, obs)
+
+
+class Waves(Observable):
+    """The wave state from every steady snapshot of s, V_x, m and h
+    (:func:`analysis.waves.classify`), or "undetermined" with the reason; the layer depth
+    H (cm), the relaxed pile's mean surface."""
+
+    def conclude(self, ctx: RunContext) -> Result:
+        p, snaps, steady = ctx.params, ctx.snapshots, ctx.in_steady
+        spp, every = p["steps_per_period"], p["dump_every"]
+        obs: dict[str, Any] = {"layer_depth": float(np.mean(snaps.fields["s"][0]))}
+        n_bins = snaps.fields["s"].shape[1]
+        periods = int(np.sum(steady) * every // spp)
+        why = ""
+        if n_bins < waves.MIN_BINS:
+            why = f"{n_bins} x bins < {waves.MIN_BINS}"
+        elif spp % every:
+            why = f"{every} steps between snapshots do not divide a period of {spp}"
+        elif periods < waves.MIN_PERIODS:
+            why = f"{periods} steady periods < {waves.MIN_PERIODS}"
+        if why:
+            return Result({}, {**obs, "wave_state": "undetermined", "wave_reason": why})
+        fields = {n: snaps.fields[n][steady] for n in waves.WAVE_FIELDS}
+        wc = waves.classify(fields, snaps.steps[steady] / spp, p["W"],
+                            ctx.opts["wave_min_amplitude"])
+        return Result({}, {**obs, **wc.as_dict(), "wave_reason": ""})
+
+
+class Flights(Observable):
+    """The pile's steady flights from the plate force and its centre of mass relative to
+    the plate (:mod:`analysis.flight`; ``flights.csv``, times in periods, heights in cm),
+    and their summary."""
+
+    files = (FLIGHTS,)
+
+    def conclude(self, ctx: RunContext) -> Result:
+        s, period = ctx.series, ctx.period
+        found = fl.steady(fl.flights(s["t"], s["p"], s["com_y"] - s["y_plate"], ctx.weight,
+                                     period), ctx.start_t)
+        tau = found.duration / period
+        table = pd.DataFrame({"takeoff_over_T": found.takeoff / period,
+                              "landing_over_T": found.landing / period, "flight_over_T": tau,
+                              "apex": found.apex, "rise": found.rise})
+        return Result({FLIGHTS: table}, {
+            "n_flights": len(found),
+            "flight_median_over_T": float(np.median(tau)) if tau.size else np.nan,
+            "flight_alternation_over_T": fl.alternation(tau),
+            "flight_stagger_over_T": fl.stagger(tau)})
+
+
+class Fields(Observable):
+    """Every snapshot's binned V_x (/ v0 and cm/s), s, m and h, and the strobe's h
+    profiles of the steady part (``fields.npz``); how many snapshots are steady and
+    strobe."""
+
+    files = (FIELDS,)
+
+    def conclude(self, ctx: RunContext) -> Result:
+        p, snaps = ctx.params, ctx.snapshots
+        spp, f = p["steps_per_period"], snaps.fields
+        strobe = f["h"][ctx.strobe]
+        arrays = {"t_over_T": snaps.steps / spp,
+                  "x": (np.arange(strobe.shape[1]) + 0.5) * p["W"] / strobe.shape[1],
+                  "Vx": f["Vx"] / ctx.v0, "s": f["s"], "m": f["m"], "h": f["h"],
+                  "Vx_cm_s": f["Vx"], "strobe_h": strobe,
+                  "steady_start_over_T": ctx.steady_step / spp}
+        return Result({FIELDS: arrays}, {"n_strobe": len(strobe),
+                                         "n_steady_snapshots": int(np.sum(ctx.in_steady))})
+
+
+#: The per-run observables, in the order their scalars enter observables.json.
+OBSERVABLES: tuple[type[Observable], ...] = (
+    RunSummary, Collisions, Decay, Correlations, Autocorrelation, Waves, Flights, Fields)
