@@ -22,7 +22,7 @@ from granwave import runs
 from granwave.preflight import check_writable
 from granwave.yamlio import config_entries, duplicate_overrides
 from decks import stages
-from analysis import figure_registry, pipeline
+from analysis import figure_registry, pipeline, sweep
 
 # `--configfile X` replaces config.yaml instead of being merged into it, so a profile
 # never inherits systems it does not name; `--config key=value` overrides are laid on top
@@ -199,7 +199,7 @@ rule aggregate:
     log:
         "results/aggregate.log",
     run:
-        logged(log[0], pipeline.aggregate, [Path(p) for p in input], *map(Path, output))
+        logged(log[0], sweep.aggregate, [Path(p) for p in input], *map(Path, output))
 
 
 rule figures:

@@ -21,7 +21,7 @@ import pandas as pd  # noqa: E402
 from analysis import figures as rf  # noqa: E402
 from analysis import sweep_figures as sf  # noqa: E402
 from analysis.fields import bin_edges  # noqa: E402
-from analysis.pipeline import MIN_BINS  # noqa: E402
+from analysis.observables import MIN_BINS  # noqa: E402
 
 #: Figure stem → drawing function; each stem is written as PDF and PNG.
 FIGURES: dict[str, Callable[[Path, dict[str, Any], pd.DataFrame], plt.Figure]] = {
@@ -44,7 +44,7 @@ def skipped(cfg: dict[str, Any]) -> dict[str, str]:
     """The figures a config leaves with nothing to show, and why: {stem: reason}.
 
     The correlation table needs a Γ of the figure system at most
-    ``analysis.correlation_max_gamma`` and at least ``pipeline.MIN_BINS`` x bins.
+    ``analysis.correlation_max_gamma`` and at least ``observables.MIN_BINS`` x bins.
     """
     opts, analysis = cfg["figures"], cfg["analysis"]
     sysc = cfg["systems"][opts["system"]]

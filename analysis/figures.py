@@ -19,7 +19,7 @@ import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis.fields import FIELD_NAMES  # noqa: E402
-from analysis.pipeline import ensemble  # noqa: E402
+from analysis.sweep import ensemble  # noqa: E402
 from granwave import formats  # noqa: E402
 from granwave.runs import table_run_dir  # noqa: E402
 

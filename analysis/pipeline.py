@@ -63,22 +63,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from analysis.context import FrameStep, build_context, is_strobe
-from analysis.observables import (
-    MIN_BINS,
-    OBSERVABLES,
-    R_SHIFTS,
-    Observable,
-    Result,
-    Table,
-    declared_files,
-)
-from analysis.sweep import ENSEMBLE_COLUMNS, aggregate, ensemble
+from analysis.context import FrameStep, build_context
+from analysis.observables import OBSERVABLES, Observable, Result, Table, declared_files
 from granwave.formats import OBSERVABLES as OBSERVABLES_JSON
 from granwave.formats import write_json
 
-__all__ = ["ENSEMBLE_COLUMNS", "MIN_BINS", "OBSERVABLES", "R_SHIFTS", "RUN_OUTPUTS",
-           "WRITERS", "aggregate", "analyse_run", "ensemble", "is_strobe", "run_outputs"]
+__all__ = ["RUN_OUTPUTS", "WRITERS", "analyse_run", "run_outputs"]
 
 
 def _write_csv(path: Path, table: pd.DataFrame) -> None:

@@ -233,7 +233,7 @@ def test_landing_layer_and_its_free_fall():
 def test_ensemble_over_seeds():
     import pandas as pd
 
-    from analysis.pipeline import ensemble
+    from analysis.sweep import ensemble
 
     rows = [{"system": "main", "f": 10.0, "Gamma": 3.0, "seed": s, "tau_over_T": tau,
              "peak_U": 0.3, "wave_state": state}
@@ -249,7 +249,7 @@ def test_ensemble_over_seeds():
 
 @pytest.mark.parametrize(("spp", "every"), [(200_000, 5000), (12_500, 312), (1000, 7)])
 def test_strobe_takes_one_snapshot_per_period(spp, every):
-    from analysis.pipeline import is_strobe
+    from analysis.context import is_strobe
 
     steps = np.arange(0, 30 * spp, every)
     chosen = steps[[is_strobe(int(s), spp, every) for s in steps]]
