@@ -15,7 +15,7 @@ each bracketed by the grid, with the spread over seeds where there are several.
 The exact ball (granwave.bouncing_ball) is drawn for e = e_pw and e = 0 on the same grid;
 its first period doublings are bisected to 1e-4.
 
-Cost: the accuracy front (granwave.config.timestep_for_accuracy, ACCURACY) and a short
+Cost: the accuracy front (granwave.scene.timestep_for_accuracy, ACCURACY) and a short
 steady window (TRANSIENT + WINDOW periods). Writes results/tube.{csv,json,md,png}
 (``--smoke``: a few Γ at depths 1 and 10, written as tube_smoke.*, with the projected
 wall time of the full bench).
@@ -116,7 +116,7 @@ def timestep(scene: Scene) -> float:
 
 def scene_gammas(scene: Scene, gammas: tuple[float, ...]) -> tuple[float, ...]:
     """The Γ of the grid a scene can be shaken at: a √10 softer contact sinks √10 deeper,
-    so at k_n = 1e6 the impact overlap guard (granwave.config.max_gamma_for_overlap: 5.94
+    so at k_n = 1e6 the impact overlap guard (granwave.scene.max_gamma_for_overlap: 5.94
     at 10 Hz) excludes Γ = 6, where a disk indeed passes through the plate."""
     if scene.k_n == 1.0e7:
         return gammas
