@@ -15,6 +15,7 @@ import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
+import matplotlib.ticker as mticker  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
@@ -178,40 +179,115 @@ def fig_tau(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fig
     return fig
 
 
+def _c_all(d: pd.DataFrame, origins: str, name: str) -> pd.Series:
+    """The all-origins ``name`` (``c`` or ``c_fluct``) / its value at 0 from c_t.csv."""
+    if name == "c":
+        return d["c_norm"] if origins == "all" else d["c_all_norm"]
+    return d["c_fluct_norm"]
+
+
 def fig_c_t(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """c(t)/c(0) over the steady origins: the source's particle average (solid) and the
-    single-particle memory with each bin's mean V_x removed (dashed)."""
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    origins = ""
+    """Fig. 7: c(t)/c(0) with time origins at one phase per period (the strobe, plate
+    lowest; solid), as the source describes it, and over every steady snapshot (dashed);
+    left the source's particle average, right the single-particle memory with each bin's
+    mean V_x removed. Dotted: the steady landings' mean phase after each origin (the
+    collisions)."""
+    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), sharex=True)
     for gamma in opts["c_t_gammas"]:
         run = _run(results, opts, table, gamma)
         d = pd.read_csv(run / formats.C_T)
         obs = json.loads((run / formats.OBSERVABLES).read_text())
         origins = obs.get("c_origins", "all")
-        fluct = "c_fluct_norm" if origins == "all" else "c_fluct_strobe_norm"
-        (line,) = ax.plot(d["t_over_T"], d["c_norm"],
-                          label=f"Γ = {gamma:g} ({obs.get('c_n_origins', 0)} origins)")
-        ax.plot(d["t_over_T"], d[fluct], ls="--", color=line.get_color())
-    ax.axhline(0, color="0.7", lw=0.8)
-    ax.set_xlabel("t / T")
-    ax.set_ylabel("c(t) / c(0)   (dashed: bin means removed)")
-    ax.set_title("Horizontal velocity autocorrelation <v_x(0) v_x(t)>, origins: "
-                 + ("every steady snapshot" if origins == "all" else "one phase per period"))
-    ax.legend(frameon=False)
+        n_strobe, n_all = int(d["n_origins_strobe"].iloc[0]), int(d["n_origins"].iloc[0])
+        phase = obs.get("c_landing_phase_over_T", np.nan)
+        color = None
+        for ax, name in zip(axes, ("c", "c_fluct"), strict=True):
+            (line,) = ax.plot(d["t_over_T"], d[f"{name}_strobe_norm"], color=color, lw=1.2,
+                              label=f"Γ = {gamma:g}: {n_strobe} strobe origins"
+                              + (f", landings at {phase:.2f} T" if np.isfinite(phase) else ""))
+            color = line.get_color()
+            ax.plot(d["t_over_T"], _c_all(d, origins, name), ls="--", lw=0.8, color=color,
+                    label=f"Γ = {gamma:g}: {n_all} origins, every phase")
+            if np.isfinite(phase):
+                for k in range(int(np.ceil(float(d["t_over_T"].iloc[-1]))) + 1):
+                    if phase + k <= float(d["t_over_T"].iloc[-1]):
+                        ax.axvline(phase + k, color=color, ls=":", lw=0.8)
+    for ax in axes:
+        ax.axhline(0, color="0.7", lw=0.8)
+        ax.set_xlabel("t / T  (strobe origins at the plate's lowest point)")
+    axes[0].set_ylabel("c(t) / c(0)")
+    axes[1].set_ylabel("c_fluct(t) / c_fluct(0)")
+    axes[0].set_title("<v_x(0) v_x(t)>: origins once per period (solid), every phase (dashed)",
+                      fontsize=9)
+    axes[1].set_title("the same with each bin's mean V_x removed", fontsize=9)
+    axes[0].legend(frameon=False, fontsize=7)
     return fig
 
 
+def _r_delay(results: Path, opts: dict[str, Any], table: pd.DataFrame,
+             gamma: float) -> pd.DataFrame:
+    """r(V_x(t_a + delay), V_x(t_b)) per delay at ``gamma`` (figure system, first f): the
+    mean over the independent seeds' r_delay.csv."""
+    rows = _independent(table)
+    rows = rows[(rows["system"] == opts["system"]) & (rows["f"] == rows["f"].min())
+                & np.isclose(rows["Gamma"], gamma)]
+    scans = [pd.read_csv(table_run_dir(results, opts["system"], row) / formats.R_DELAY)
+             for _, row in rows.iterrows()]
+    vx = pd.concat(scans)
+    vx = vx[vx["field"] == "Vx"]
+    return vx.groupby("delay_over_T", as_index=False)["r"].mean()
+
+
 def fig_correlations(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """Pearson r between V_x just after a collision and each field just before it."""
+    """Pearson r between V_x just after a collision and each field just before it (left);
+    r(V_x) against the delay of t_a after the U peak, the source's t_a (delay 0, the
+    table's) marked (middle); r(V_x) at delay 0 and 0.25 T against the V_x pattern's f/2
+    line order (right)."""
     d = _by_gamma(table, opts)
     d = d[d["n_correlation_collisions"] > 0]
     values = d[[f"r_{n}" for n in FIELD_NAMES]].to_numpy()
-    fig, ax = plt.subplots(figsize=(7, 0.6 * max(len(d), 2) + 1.5))
+    fig, (ax, ax_d, ax_o) = plt.subplots(
+        1, 3, figsize=(17, 0.6 * max(len(d), 2) + 2.5), gridspec_kw={"width_ratios": [7, 4, 4]},
+        layout="constrained")
     im = ax.imshow(values, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
     for (i, j), v in np.ndenumerate(values):
         ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=8)
     ax.set_xticks(range(len(FIELD_NAMES)), [FIELD_LABELS[n] for n in FIELD_NAMES])
     ax.set_yticks(range(len(d)), [f"Γ = {g:g}" for g in d["Gamma"]])
     fig.colorbar(im, ax=ax, label="r( V_x(t_a), field(t_b) )")
-    ax.set_title("Correlation of V_x after a collision with the fields before it")
+    ax.set_title("Correlation of V_x after a collision with the fields before it\n"
+                 "(t_a: the first snapshot at or after the U peak)", fontsize=9)
+    for gamma in d["Gamma"]:
+        scan = _r_delay(results, opts, table, gamma)
+        (line,) = ax_d.plot(scan["delay_over_T"], scan["r"], marker=".", label=f"Γ = {gamma:g}")
+        ax_d.plot(scan["delay_over_T"].iloc[:1], scan["r"].iloc[:1], "o", ms=8,
+                  color=line.get_color())
+    ax_d.axvline(0, color="0.5", lw=0.8)
+    ax_d.axvline(0.25, color="0.5", lw=0.8, ls=":")
+    ax_d.axhline(0, color="0.7", lw=0.8)
+    ax_d.set_xlabel("t_a delay after the U peak / T  (large dot: the source's t_a)")
+    ax_d.set_ylabel("r( V_x(t_a + delay), V_x(t_b) )")
+    ax_d.set_title("r(V_x) against the timing of t_a", fontsize=9)
+    ax_d.legend(frameon=False, fontsize=7)
+    order = d["wave_Vx_order_half"] if "wave_Vx_order_half" in d else pd.Series(
+        np.nan, index=d.index)
+    ax_o.plot(order, d["r_Vx"], "o", label="t_a at the U peak (the source's; the table's)")
+    ax_o.plot(order, d["r_Vx_delay_quarter"], "s", mfc="none",
+              label="t_a 0.25 T after the U peak")
+    for o, r, g in zip(order, d["r_Vx"], d["Gamma"], strict=True):
+        if np.isfinite(o) and np.isfinite(r):
+            ax_o.annotate(f"Γ = {g:g}", (o, r), textcoords="offset points", xytext=(4, 4),
+                          fontsize=7)
+    shown = order[np.isfinite(order) & (order > 0)]
+    if len(shown):
+        ax_o.set_xscale("log")
+        ax_o.set_xlim(float(shown.min()) / 1.5, float(shown.max()) * 1.5)
+        ax_o.xaxis.set_major_locator(mticker.LogLocator(subs=(1, 2, 5)))
+        ax_o.xaxis.set_major_formatter(mticker.FormatStrFormatter("%g"))
+        ax_o.xaxis.set_minor_formatter(mticker.NullFormatter())
+    ax_o.axhline(0, color="0.7", lw=0.8)
+    ax_o.set_xlabel("V_x f/2 line order (power over noise)")
+    ax_o.set_ylabel("r( V_x(t_a), V_x(t_b) )")
+    ax_o.set_title("r(V_x) against the coherence of the f/2 flow", fontsize=9)
+    ax_o.legend(frameon=False, fontsize=7)
     return fig

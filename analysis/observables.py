@@ -32,7 +32,7 @@ from analysis.context import FrameStep, RunContext
 from analysis.fields import FIELD_NAMES, bin_edges
 from analysis.readers import Frame
 from analysis.stats import VelocityAutocorrelation, above_floor, aligned_decay, half_life, pearson
-from granwave.formats import C_T, FIELDS, FLIGHTS, R_TABLE, U_A, U_P
+from granwave.formats import C_T, FIELDS, FLIGHTS, R_DELAY, R_TABLE, U_A, U_P
 
 #: Fewer bins than this make the field correlations meaningless (the narrow tube has
 #: 2–3): they are then NaN; the wave state needs waves.MIN_BINS, else "undetermined".
@@ -40,6 +40,11 @@ MIN_BINS = 4
 
 #: Snapshot shifts of the r sensitivity table: (t_a later by, t_b earlier by).
 R_SHIFTS = ((0, 0), (1, 0), (2, 0), (0, 1), (0, 2))
+#: The t_a delay scan (``r_delay.csv``): t_a later than the source's (the first snapshot at
+#: or after the U peak, delay 0) by 0, 1, 2, … snapshots, up to this many periods.
+R_DELAY_MAX_OVER_T = 0.3
+#: The delay (periods; the nearest snapshot) of the scan's scalars ``r_<field>_delay_quarter``.
+R_DELAY_QUARTER_OVER_T = 0.25
 
 #: A table as an observable returns it: a DataFrame (``.csv``), a mapping of names to
 #: arrays (``.npz``) or a JSON-able mapping (``.json``).
@@ -204,13 +209,17 @@ class Decay(Observable):
 
 class Correlations(Observable):
     """r(V_x(t_a), field(t_b)) per field and per (t_a, t_b) shift (``r_table.csv``): the
-    mean over the landings where both snapshots exist, their spread and how many they are.
+    mean over the landings where both snapshots exist, their spread and how many they are;
+    and per field and t_a delay after the source's t_a, 0 to :data:`R_DELAY_MAX_OVER_T` in
+    snapshot steps (``r_delay.csv``, delay 0, the source's choice and the r of the tables,
+    marked ``source``), with the delay maximising |r(V_x)| and r at
+    :data:`R_DELAY_QUARTER_OVER_T` as scalars.
 
     Only where the box has :data:`MIN_BINS` bins, Γ ≤ ``analysis.correlation_max_gamma``
     and at least ``analysis.n_collisions`` steady landings; NaN otherwise.
     """
 
-    files = (R_TABLE,)
+    files = (R_TABLE, R_DELAY)
 
     def conclude(self, ctx: RunContext) -> Result:
         opts = ctx.opts
@@ -227,15 +236,48 @@ class Correlations(Observable):
                 obs[f"r_{row.field}_std"] = row.r_std
         base = table[(table["t_a_later"] == 0) & (table["t_b_earlier"] == 0)]
         obs["n_correlation_collisions"] = int(base["n_collisions"].iloc[0]) if len(base) else 0
-        return Result({R_TABLE: table}, obs)
+        delay, delay_obs = self._delay_scan(ctx.snapshots.fields, ctx.idx_b[:n],
+                                            ctx.idx_a[:n], ctx.params["dump_every"],
+                                            ctx.params["steps_per_period"])
+        return Result({R_TABLE: table, R_DELAY: delay}, {**obs, **delay_obs})
+
+    @classmethod
+    def _delay_scan(cls, fields: Mapping[str, np.ndarray], idx_b: np.ndarray,
+                    idx_a: np.ndarray, every: int, spp: int,
+                    ) -> tuple[pd.DataFrame, dict[str, Any]]:
+        """The r table over the t_a delays (``r_delay.csv``) and its scalars.
+
+        A snapshot every ``every`` of the ``spp`` steps of a period: delay k snapshots is
+        k every / spp periods after the source's t_a, k = 0 … the last within
+        :data:`R_DELAY_MAX_OVER_T`. The best delay is the one of largest |r(V_x)|.
+        """
+        snap_over_T = every / spp
+        steps = np.arange(int(np.floor(R_DELAY_MAX_OVER_T / snap_over_T + 1e-9)) + 1)
+        scan = cls._table(fields, idx_b, idx_a, tuple((int(k), 0) for k in steps))
+        scan = scan.rename(columns={"t_a_later": "delay_snapshots"}).drop(
+            columns="t_b_earlier")
+        scan.insert(2, "delay_over_T", scan["delay_snapshots"] * every / spp)
+        scan["source"] = scan["delay_snapshots"] == 0
+        vx = scan[scan["field"] == "Vx"].set_index("delay_snapshots")["r"]
+        finite = vx[np.isfinite(vx)]
+        best = int(finite.abs().idxmax()) if len(finite) else -1
+        quarter = int(min(np.floor(R_DELAY_QUARTER_OVER_T / snap_over_T + 0.5), steps[-1]))
+        at_quarter = scan[scan["delay_snapshots"] == quarter].set_index("field")["r"]
+        obs: dict[str, Any] = {
+            "r_Vx_delay_best_over_T": best * every / spp if best >= 0 else np.nan,
+            "r_Vx_delay_best": float(vx[best]) if best >= 0 else np.nan,
+            "r_delay_quarter_over_T": quarter * every / spp,
+            **{f"r_{name}_delay_quarter": float(at_quarter[name]) for name in FIELD_NAMES}}
+        return scan, obs
 
     @staticmethod
     def _table(fields: Mapping[str, np.ndarray], idx_b: np.ndarray, idx_a: np.ndarray,
-               ) -> pd.DataFrame:
-        """One row per (field, shift) of :data:`R_SHIFTS`."""
+               shifts: Sequence[tuple[int, int]] = R_SHIFTS) -> pd.DataFrame:
+        """One row per (field, shift) of ``shifts``: (t_a later by, t_b earlier by)
+        snapshots (default :data:`R_SHIFTS`)."""
         rows = []
         n = len(fields["Vx"])
-        for shift_a, shift_b in R_SHIFTS:
+        for shift_a, shift_b in shifts:
             a, b = idx_a + shift_a, idx_b - shift_b
             ok = (a < n) & (b >= 0)
             for name in FIELD_NAMES:
@@ -250,7 +292,10 @@ class Correlations(Observable):
 
 class Autocorrelation(Observable):
     """c(t) and the single-particle c_fluct(t) (/ v0²) over steady origins, all and strobe
-    (``c_t.csv``); per frame, the disks' v_x / v0 with and without their bin's V_x."""
+    (``c_t.csv``; where ``c`` is the strobe's, the all-origins one as ``c_all``); per frame,
+    the disks' v_x / v0 with and without their bin's V_x. The steady landings' phase in the
+    period (their force peaks; circular mean and spread), where the strobe-origin c(t)
+    changes sharply."""
 
     files = (C_T,)
 
@@ -280,11 +325,26 @@ class Autocorrelation(Observable):
         table = pd.DataFrame({"t_over_T": lags, **out})
         origins = ctx.opts["autocorrelation_origins"]
         chosen = "" if origins == "all" else "_strobe"
+        if chosen:  # the all-origins c would be overwritten
+            table["c_all"], table["c_all_norm"] = table["c"], table["c_norm"]
         table["c"], table["c_norm"] = table[f"c{chosen}"], table[f"c{chosen}_norm"]
         obs = {"c_origins": origins, "c0": float(table["c"].iloc[0]),
                "c_fluct0": float(table[f"c_fluct{chosen}"].iloc[0]),
-               "c_n_origins": int(table[f"n_origins{chosen}"].iloc[0])}
+               "c_n_origins": int(table[f"n_origins{chosen}"].iloc[0]),
+               **self._landing_phase(ctx)}
         return Result({C_T: table}, obs)
+
+    @staticmethod
+    def _landing_phase(ctx: RunContext) -> dict[str, float]:
+        """Circular mean and spread (√(−2 ln R), periods) of the steady landings' force-peak
+        phase t/T mod 1; the strobe origins lie at phase 0."""
+        z = np.exp(2j * np.pi * ctx.t[[c.peak for c in ctx.chosen]] / ctx.period)
+        if not z.size:
+            return {"c_landing_phase_over_T": np.nan, "c_landing_phase_spread_over_T": np.nan}
+        mean = np.mean(z)
+        return {"c_landing_phase_over_T": float(np.angle(mean) / (2 * np.pi) % 1.0),
+                "c_landing_phase_spread_over_T":
+                    float(np.sqrt(-2 * np.log(min(abs(mean), 1.0))) / (2 * np.pi))}
 
 
 class Waves(Observable):

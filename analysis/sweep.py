@@ -36,6 +36,10 @@ BANDS = {"f/2": ("wave_amplitude_half", "wave_amplitude_half_spread"),
 #: within ±20 %; n = 1, 2 are the box's longest modes (e.g. the kinks of a period-doubled
 #: layer), whose λ the box sets.
 MIN_RESOLVED_MODE = 3
+#: Beside r in the correlation table: r(V_x) at the best t_a delay and at 0.25 T after
+#: the source's t_a (the U peak), and the coherence of the V_x pattern (its f/2 line order).
+CORRELATION_TIMING = ("r_Vx_delay_best_over_T", "r_Vx_delay_best", "r_delay_quarter_over_T",
+                      "r_Vx_delay_quarter", "wave_Vx_order_half")
 #: Columns of the onset table.
 ONSET_COLUMNS = ("system", "branch", "f", "band", "gamma_c", "gamma_c_err", "bracketed",
                  "points", "gamma_max", "slope", "background", "state_from", "state_below",
@@ -177,7 +181,8 @@ def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
               ensemble_csv: Path, onset_csv: Path | None = None,
               dispersion_csv: Path | None = None) -> pd.DataFrame:
     """One row per run (``out_csv``, with the r sensitivity columns ``r_<field>_a1`` …),
-    the Γ × field correlation table (``corr_csv``), the mean and spread over seeds
+    the Γ × field correlation table (``corr_csv``, with :data:`CORRELATION_TIMING` beside
+    it), the mean and spread over seeds
     (``ensemble_csv``), and the wave onsets (:func:`onsets`) and dispersion
     (:func:`dispersion`).
 
@@ -199,6 +204,7 @@ def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
     table = table.sort_values(["system", "branch", "seed", "f", "Gamma"]).reset_index(drop=True)
     table.to_csv(out_csv, index=False)
     cols = [f"r_{n}" for n in FIELD_NAMES] + [f"r_{n}_std" for n in FIELD_NAMES]
+    cols += [c for c in CORRELATION_TIMING if c in table]
     corr = table.loc[table["n_correlation_collisions"] > 0,
                      ["system", "branch", "seed", "f", "Gamma", "transient_over_T",
                       "n_correlation_collisions", *cols]]

@@ -29,6 +29,7 @@ PARAMS, SERIES, DUMP, FINAL, SUMMARY = (
 OBSERVABLES, U_P, U_A, C_T, FIELDS, R_TABLE, FLIGHTS = (
     "observables.json", "U_p.csv", "U_a.csv", "c_t.csv", "fields.npz", "r_table.csv",
     "flights.csv")
+R_DELAY = "r_delay.csv"  # r against the delay of t_a after the U peak (analysis/observables.py)
 
 
 def write_json(path: Path, payload: dict[str, Any]) -> None:

@@ -61,8 +61,8 @@ def _series() -> np.ndarray:
     return np.column_stack([cols[c] for c in SERIES_COLUMNS])
 
 
-def _frame(step: int) -> str:
-    vx, h = PATTERNS.get(step % SPP, OTHER)
+def _frame(step: int, patterns: dict[int, tuple[np.ndarray, np.ndarray]]) -> str:
+    vx, h = patterns.get(step % SPP, OTHER)
     rows, ident = [], 1
     for b in range(BINS):
         for layer, (mass, vy, y0) in enumerate(((MASS_BOTTOM, VY_BOTTOM, 1.0),
@@ -80,8 +80,11 @@ def _frame(step: int) -> str:
     return "\n".join(head + rows) + "\n"
 
 
-def plant_run(d: Path) -> Path:
-    """Write the planted run (params.json, series.txt, the dump) into the folder ``d``."""
+def plant_run(d: Path, patterns: dict[int, tuple[np.ndarray, np.ndarray]] | None = None,
+              ) -> Path:
+    """Write the planted run (params.json, series.txt, the dump) into the folder ``d``;
+    ``patterns`` (default :data:`PATTERNS`): V_x and h − mean per phase in the period."""
+    patterns = PATTERNS if patterns is None else patterns
     params = {"Gamma": 3.0, "f": 1 / PERIOD, "W": WIDTH, "N": BINS * 4, "system": "main",
               "seed": 1, "peak_plate_speed": V0, "dump_every": DUMP_EVERY,
               "steps_per_period": SPP, "timestep": TIMESTEP, "gravity": G,
@@ -90,7 +93,7 @@ def plant_run(d: Path) -> Path:
     np.savetxt(d / "series.txt", _series(), header=" ".join(SERIES_COLUMNS))
     with gzip.open(d / "dump.lammpstrj.gz", "wt") as fh:
         for step in range(0, PERIODS * SPP + 1, DUMP_EVERY):
-            fh.write(_frame(step))
+            fh.write(_frame(step, patterns))
     return d
 
 
