@@ -12,10 +12,16 @@ state are left out unless they name this band as their secondary: a strong f/2 p
 leaks power into the f/4 band, whose amplitude would then grow from the f/2 onset on (on
 the phase profile's first run this placed the f/4 "onset" at f = 10 Hz at Γ = 1.9,
 where every run was f/2). The fit needs a run showing the band (as its state or its
-secondary) and goes up to the amplitude peak among those. Beside it, the state boundary
-as the Γ grid brackets it: the lowest Γ where most classified runs show the band, the
-sampled Γ below it, and their midpoint (± half the gap): model-free, and the only
-measure of an f/2 → f/4 change, which is no onset from a flat layer.
+secondary) and goes up to the amplitude peak among those. Each A's error is its spread
+over n blocks over √n (``wave_amplitude_blocks``); a flat-layer run without a usable
+spread keeps the median error of the fitted runs not showing the band. Beside it, the
+state boundary as the Γ grid brackets it: the lowest Γ where most classified runs show
+the band, the sampled Γ below it, and their midpoint (± half the gap): model-free, and
+the only measure of an f/2 → f/4 change, which is no onset from a flat layer. A fitted
+Γ_c is reported only where it lies within 2 errors of that bracket on both sides and at
+least 3 fitted runs above it show the band; its error is the largest of the bootstrap's
+and the scatter between per-seed fits and between branches whose brackets agree.
+Otherwise the row keeps the fit (``fit_gamma_c``) and says why not (:func:`onsets`).
 """
 
 from __future__ import annotations
@@ -26,7 +32,8 @@ import numpy as np
 import pandas as pd
 
 from analysis.fields import FIELD_NAMES
-from analysis.onset import fit_onset
+from analysis.onset import amplitude_sigma, fit_onset
+from analysis.waves import BLOCK_PERIODS
 from granwave.formats import read_json
 
 #: Band → (amplitude column, spread column) of the aggregate table.
@@ -43,7 +50,14 @@ CORRELATION_TIMING = ("r_Vx_delay_best_over_T", "r_Vx_delay_best", "r_delay_quar
 #: Columns of the onset table.
 ONSET_COLUMNS = ("system", "branch", "f", "band", "gamma_c", "gamma_c_err", "bracketed",
                  "points", "gamma_max", "slope", "background", "state_from", "state_below",
-                 "state_gamma", "reason")
+                 "state_gamma", "reason", "fit_gamma_c", "fit_gamma_c_err", "error_from",
+                 "err_bootstrap", "err_seeds", "err_branches", "state_runs", "chi2_red",
+                 "floored")
+#: Errors by which a fitted Γ_c may lie outside the grid's bracket of the state boundary
+#: [state_below, state_from] and still be reported.
+BRACKET_SIGMAS = 2.0
+#: Fitted runs showing the band above Γ_c (up to the fit's top Γ) an onset rests on.
+MIN_STATE_RUNS = 3
 
 
 def _branch(table: pd.DataFrame) -> pd.DataFrame:
@@ -91,46 +105,151 @@ def state_bracket(runs: pd.DataFrame, band: str) -> tuple[float, float, float]:
     return first, float(below.max()), 0.5 * (first + float(below.max()))
 
 
+def _blocks(runs: pd.DataFrame) -> np.ndarray | None:
+    """Blocks behind each run's amplitude spread (all bands share the run's window):
+    ``wave_amplitude_blocks``, else the steady periods over BLOCK_PERIODS, else unknown."""
+    if "wave_amplitude_blocks" in runs:
+        return runs["wave_amplitude_blocks"].to_numpy(float)
+    if "wave_periods" in runs:
+        return (runs["wave_periods"].to_numpy(float) // BLOCK_PERIODS).astype(float)
+    return None
+
+
+def _onset_fit(g: pd.DataFrame, band: str, peak: float, replicates: int = 400):
+    """:func:`fit_onset` of ``band`` on the runs ``g`` up to Γ = ``peak``, σ(A) =
+    spread/√blocks; a flat-layer run without a usable spread gets the median σ(A) of the
+    fitted runs not showing the band (the noise of a layer without the pattern), else
+    fit_onset's own floor."""
+    col, err = BANDS[band]
+    near = g[g["Gamma"] <= peak]
+    sigma = amplitude_sigma(near[err].to_numpy(float), _blocks(near))
+    quiet = sigma[~_shows(near, band).to_numpy(bool) & np.isfinite(sigma) & (sigma > 0)]
+    return fit_onset(g["Gamma"], g[col], g[err], gamma_max=peak, replicates=replicates,
+                     blocks=_blocks(g), floor=float(np.median(quiet)) if quiet.size else None)
+
+
+def _seed_scatter(g: pd.DataFrame, band: str, peak: float) -> float:
+    """Standard deviation of Γ_c between per-seed fits (NaN with fewer than two)."""
+    if "seed" not in g or g["seed"].nunique() < 2:
+        return np.nan
+    each = []
+    for _, s in g.groupby("seed"):
+        try:
+            each.append(_onset_fit(s, band, peak, replicates=0).gamma_c)
+        except ValueError:
+            continue
+    return float(np.std(each, ddof=1)) if len(each) >= 2 else np.nan
+
+
 def onsets(table: pd.DataFrame) -> pd.DataFrame:
-    """One row per (system, branch, f, band): the fitted Γ_c ± its bootstrap error, or NaN
-    with the reason where the sweep cannot place it; and the state boundary as the Γ grid
-    brackets it (:func:`state_bracket`)."""
-    rows = []
+    """One row per (system, branch, f, band): the fitted Γ_c ± its error, or NaN with the
+    reason where the sweep cannot place it; and the state boundary as the Γ grid
+    brackets it (:func:`state_bracket`).
+
+    The error is the largest of the bootstrap's, the scatter between per-seed fits and
+    that between the branches of the same (system, f, band) whose grid brackets agree (the
+    grid sees no hysteresis there, so their fits measure one onset); ``error_from`` names
+    it. Γ_c is reported only where it lies within :data:`BRACKET_SIGMAS` errors of the
+    grid's bracket [``state_below``, ``state_from``] and at least :data:`MIN_STATE_RUNS`
+    fitted runs above it show the band; else ``fit_gamma_c`` keeps the fit and ``reason``
+    says why not, naming the numbers."""
+    entries = []
     for (system, branch, f), runs in _branch(table).groupby(["system", "branch", "f"]):
-        for band, (col, err) in BANDS.items():
+        for band, (col, _) in BANDS.items():
             first, below, mid = state_bracket(runs, band)
             row = {"system": system, "branch": branch, "f": f, "band": band,
                    "gamma_c": np.nan, "gamma_c_err": np.nan, "bracketed": False,
                    "points": 0, "gamma_max": np.nan, "slope": np.nan,
                    "background": np.nan, "state_from": first, "state_below": below,
-                   "state_gamma": mid, "reason": ""}
+                   "state_gamma": mid, "reason": "", "fit_gamma_c": np.nan,
+                   "fit_gamma_c_err": np.nan, "error_from": "", "err_bootstrap": np.nan,
+                   "err_seeds": np.nan, "err_branches": np.nan, "state_runs": 0,
+                   "chi2_red": np.nan, "floored": 0}
+            entry = {"row": row, "fit": None}
+            entries.append(entry)
             if col not in runs or not np.isfinite(runs[col]).any():
-                rows.append({**row, "reason": "no wave amplitudes (runs undetermined)"})
+                row["reason"] = "no wave amplitudes (runs undetermined)"
                 continue
             g = band_runs(runs, band)
             shows = _shows(g, band)
             peaks = g[shows].groupby("Gamma")[col].mean().dropna()
             if not len(peaks):
-                why = (f"no {band} amplitude among the runs in the {band} state"
-                       if shows.any() else f"no run in the {band} state")
-                rows.append({**row, "reason": why})
+                row["reason"] = (f"no {band} amplitude among the runs in the {band} state"
+                                 if shows.any() else f"no run in the {band} state")
                 continue
-            peak = peaks.idxmax()
-            row["gamma_max"] = float(peak)
+            peak = float(peaks.idxmax())
+            row["gamma_max"] = peak
             try:
-                fit = fit_onset(g["Gamma"], g[col], g[err], gamma_max=peak)
+                fit = _onset_fit(g, band, peak)
             except ValueError as exc:
-                rows.append({**row, "reason": str(exc)})
+                row["reason"] = str(exc)
                 continue
-            reason = "" if fit.bracketed else "onset at the edge of the sampled Γ: a bound"
-            if np.isfinite(below) and fit.gamma_c + 2 * fit.gamma_c_err < below:
-                reason = (f"fitted Γ_c below Γ = {below:g}, where most runs are not {band} "
-                          "yet: a growing background, not this state's onset")
-            rows.append({**row, "gamma_c": fit.gamma_c, "gamma_c_err": fit.gamma_c_err,
-                         "bracketed": fit.bracketed and not reason, "points": fit.points,
-                         "slope": fit.slope, "background": fit.background,
-                         "reason": reason})
-    return pd.DataFrame(rows, columns=list(ONSET_COLUMNS))
+            entry["fit"] = fit
+            above = (g["Gamma"] > fit.gamma_c) & (g["Gamma"] <= peak) & shows
+            row.update({"fit_gamma_c": fit.gamma_c, "fit_gamma_c_err": fit.gamma_c_err,
+                        "err_bootstrap": fit.gamma_c_err,
+                        "err_seeds": _seed_scatter(g, band, peak), "points": fit.points,
+                        "slope": fit.slope, "background": fit.background,
+                        "state_runs": int(above.sum()), "chi2_red": fit.chi2_red,
+                        "floored": fit.floored})
+    # the scatter between branches whose grid brackets agree
+    groups: dict[tuple, list[dict]] = {}
+    for e in entries:
+        r = e["row"]
+        if e["fit"] is not None:
+            key = (r["system"], r["f"], r["band"], r["state_from"], r["state_below"])
+            groups.setdefault(tuple(None if isinstance(k, float) and np.isnan(k) else k
+                                    for k in key), []).append(r)
+    for rows in groups.values():
+        if len(rows) >= 2:
+            spread = float(np.std([r["fit_gamma_c"] for r in rows], ddof=1))
+            for r in rows:
+                r["err_branches"] = spread
+    out = []
+    for e in entries:
+        row, fit = e["row"], e["fit"]
+        if fit is None:
+            out.append(row)
+            continue
+        errors = {"bootstrap": row["err_bootstrap"], "seeds": row["err_seeds"],
+                  "branches": row["err_branches"]}
+        source = max((k for k in errors if np.isfinite(errors[k])),
+                     key=lambda k: errors[k], default="")
+        err = errors[source] if source else np.nan
+        row["fit_gamma_c_err"], row["error_from"] = err, source
+        reasons = _onset_refusals(row, fit.gamma_c, err)
+        if reasons:
+            row["reason"] = "; ".join(reasons)
+        else:
+            row.update({"gamma_c": fit.gamma_c, "gamma_c_err": err,
+                        "bracketed": fit.bracketed,
+                        "reason": "" if fit.bracketed else
+                        "onset at the edge of the sampled Γ: a bound"})
+        out.append(row)
+    return pd.DataFrame(out, columns=list(ONSET_COLUMNS))
+
+
+def _onset_refusals(row: dict, gc: float, err: float) -> list[str]:
+    """Why a fitted Γ_c ± err is no onset of ``row``'s band: outside the grid's bracket
+    by more than BRACKET_SIGMAS errors on either side, or too few runs in the state
+    above it (empty: it is one)."""
+    band, first, below = row["band"], row["state_from"], row["state_below"]
+    fitted = f"fitted Γ_c = {gc:.3f} ± {err:.3f}"
+    bracket = f"the grid's bracket [{below:g}, {first:g}]"
+    why = []
+    if not np.isfinite(first):
+        why.append(f"{fitted}, but at no Γ do most runs show {band}: no bracket to check")
+    if np.isfinite(below) and gc + BRACKET_SIGMAS * err < below:
+        why.append(f"{fitted} lies {(below - gc) / err:.1f}σ below Γ = {below:g}, where "
+                   f"most runs are not {band} yet ({bracket}): a growing background, not "
+                   "this state's onset")
+    if np.isfinite(first) and gc - BRACKET_SIGMAS * err > first:
+        why.append(f"{fitted} lies {(gc - first) / err:.1f}σ above Γ = {first:g}, where "
+                   f"most runs are {band} already ({bracket}): not this state's onset")
+    if row["state_runs"] < MIN_STATE_RUNS:
+        why.append(f"{row['state_runs']} fitted run(s) show {band} above the {fitted} "
+                   f"(up to Γ = {row['gamma_max']:g}); an onset needs {MIN_STATE_RUNS}")
+    return why
 
 
 def dispersion(table: pd.DataFrame, gravity: float) -> pd.DataFrame:
