@@ -105,7 +105,7 @@ def state_bracket(runs: pd.DataFrame, band: str) -> tuple[float, float, float]:
     return first, float(below.max()), 0.5 * (first + float(below.max()))
 
 
-def _blocks(runs: pd.DataFrame) -> np.ndarray | None:
+def amplitude_blocks(runs: pd.DataFrame) -> np.ndarray | None:
     """Blocks behind each run's amplitude spread (all bands share the run's window):
     ``wave_amplitude_blocks``, else the steady periods over BLOCK_PERIODS, else unknown."""
     if "wave_amplitude_blocks" in runs:
@@ -122,10 +122,11 @@ def _onset_fit(g: pd.DataFrame, band: str, peak: float, replicates: int = 400):
     fit_onset's own floor."""
     col, err = BANDS[band]
     near = g[g["Gamma"] <= peak]
-    sigma = amplitude_sigma(near[err].to_numpy(float), _blocks(near))
+    sigma = amplitude_sigma(near[err].to_numpy(float), amplitude_blocks(near))
     quiet = sigma[~_shows(near, band).to_numpy(bool) & np.isfinite(sigma) & (sigma > 0)]
+    floor = float(np.median(quiet)) if quiet.size else None
     return fit_onset(g["Gamma"], g[col], g[err], gamma_max=peak, replicates=replicates,
-                     blocks=_blocks(g), floor=float(np.median(quiet)) if quiet.size else None)
+                     blocks=amplitude_blocks(g), floor=floor)
 
 
 def _seed_scatter(g: pd.DataFrame, band: str, peak: float) -> float:

@@ -17,7 +17,8 @@ import pandas as pd  # noqa: E402
 
 from analysis import flight as fl  # noqa: E402
 from analysis import waves  # noqa: E402
-from analysis.sweep import BANDS, band_runs, dispersion, onsets  # noqa: E402
+from analysis.onset import amplitude_sigma  # noqa: E402
+from analysis.sweep import BANDS, amplitude_blocks, band_runs, dispersion, onsets  # noqa: E402
 from analysis.wave_figures import draw_spectrum, spacetime  # noqa: E402
 from granwave import formats, physics  # noqa: E402
 from granwave.runs import table_run_dir  # noqa: E402
@@ -109,7 +110,11 @@ def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> p
             continue
         for (f, branch), g in rows.groupby(["f", "branch"]):
             # as fitted: not the runs in the other wave state, whose pattern leaks here
-            m = band_runs(g, band).groupby("Gamma")[[col, err]].mean().reset_index()
+            runs = band_runs(g, band)
+            # the standard error of each run's A, spread/√blocks (analysis.onset), as fitted
+            m = pd.DataFrame({"Gamma": runs["Gamma"], col: runs[col], "sigma": amplitude_sigma(
+                runs[err].to_numpy(float), amplitude_blocks(runs))})
+            m = m.groupby("Gamma")[[col, "sigma"]].mean().reset_index()
             marker, ls = BRANCH_STYLE.get(branch, ("o", "-"))
             fit = fits[(fits["f"] == f) & (fits["branch"] == branch) & (fits["band"] == band)]
             label = f"f = {f:g} Hz" + ("" if branch == "independent" else f", {branch}")
@@ -122,7 +127,7 @@ def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> p
             if len(fit) and np.isfinite(fit["state_gamma"].iloc[0]):
                 half = (fit["state_from"].iloc[0] - fit["state_below"].iloc[0]) / 2
                 label += f"; state from {fit['state_gamma'].iloc[0]:.2f} ± {half:.2f}"
-            ax.errorbar(m["Gamma"], m[col], m[err], marker=marker, ls=ls, capsize=2, ms=4,
+            ax.errorbar(m["Gamma"], m[col], m["sigma"], marker=marker, ls=ls, capsize=2, ms=4,
                         color=colours[f], label=label)
         if not np.isfinite(rows[col]).any():
             ax.text(0.5, 0.5, f"no wave amplitude:\n{_why_undetermined(rows)}", ha="center",

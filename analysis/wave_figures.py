@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from analysis.onset import OnsetFit  # noqa: E402
+from analysis.onset import OnsetFit, amplitude_sigma, squared_sigma  # noqa: E402
 from analysis.waves import (  # noqa: E402
     BAND,
     BAND_CENTRES,
@@ -99,10 +99,14 @@ def run_figure(fields: dict[str, np.ndarray], t_over_T: np.ndarray, width: float
 
 
 def onset_figure(gamma: np.ndarray, amplitude: np.ndarray, spread: np.ndarray,
-                 fit: OnsetFit | None, title: str, path: Path) -> None:
-    """A² against Γ with the fitted A² = b + a · max(Γ − Γ_c, 0) and Γ_c ± its error."""
+                 fit: OnsetFit | None, title: str, path: Path,
+                 blocks: np.ndarray | float | None = None) -> None:
+    """A² against Γ with the fitted A² = b + a · max(Γ − Γ_c, 0) and Γ_c ± its error; the
+    error bars are σ(A²) of each run's A (spread over ``blocks`` blocks, analysis.onset)."""
     fig, ax = plt.subplots(figsize=(5.5, 4))
-    ax.errorbar(gamma, amplitude**2, yerr=2 * amplitude * spread, fmt="o", ms=4, capsize=2)
+    sigma = amplitude_sigma(spread, blocks)
+    ax.errorbar(gamma, amplitude**2, yerr=squared_sigma(amplitude, sigma), fmt="o", ms=4,
+                capsize=2)
     if fit is not None:
         g = np.linspace(np.min(gamma), np.max(gamma), 400)
         ax.plot(g, fit.background + fit.slope * np.clip(g - fit.gamma_c, 0, None), "k-",
