@@ -161,21 +161,55 @@ def fig_peaks(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.F
     return fig
 
 
+def _tau_errors(table: pd.DataFrame, opts: dict[str, Any], d: pd.DataFrame
+                ) -> tuple[pd.Series, pd.Series, str]:
+    """Error bars of τ/T and τ_decay/T on :func:`_by_gamma`'s rows ``d``: the standard
+    error over seeds where there are several, else each run's block jackknife error."""
+    rows = _independent(table)
+    rows = rows[rows["system"] == opts["system"]]
+    rows = rows[rows["f"] == rows["f"].min()]
+    nan = pd.Series(np.nan, index=d.index)
+    if rows["seed"].nunique() > 1:
+        spread = ensemble(rows).set_index("Gamma")
+        errs = [d["Gamma"].map(spread[f"{c}_sem"]) if f"{c}_sem" in spread else nan
+                for c in ("tau_over_T", "tau_decay_over_T")]
+        return errs[0], errs[1], f"standard error over {rows['seed'].nunique()} seeds"
+    return (d.get("tau_block_err_over_T", nan), d.get("tau_decay_err_over_T", nan),
+            "5-block jackknife of the run's landings")
+
+
 def fig_tau(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
-    """Decay time τ/T vs Γ; censored points (U_a above 1/2 until the next collision) are
-    drawn as lower bounds at the window length."""
+    """Fig. 5: the source's half-life τ/T of U_a vs Γ (circles; hollow where it is
+    ill-conditioned: U_a crosses 1/2 too flat for its noise to place the crossing, in any
+    seed), censored points (U_a above 1/2 until the next collision) as lower bounds at the
+    window length, and beside it τ_decay/T, the half-life of the exponential rate fitted to
+    the decay above the floor (squares); docs/model.md, U_a."""
     d = _by_gamma(table, opts)
-    fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    ax.errorbar(d["Gamma"], d["tau_over_T"], d["tau_err_over_T"], marker="o", capsize=3,
-                label="τ/T")
+    err_tau, err_decay, how = _tau_errors(table, opts, d)
+    ill = d.get("tau_ill_conditioned", pd.Series(0.0, index=d.index)).astype(float) > 0
+    fig, ax = plt.subplots(figsize=(7.5, 5.5), layout="constrained")
+    tau_c, decay_c = "tab:blue", "tab:green"
+    ax.plot(d["Gamma"], d["tau_over_T"], color=tau_c, lw=0.8)
+    for rows, face, label in ((~ill, tau_c, "τ/T: half-life of U_a (the source's)"),
+                              (ill, "none", "τ/T ill-conditioned (U_a flat at 1/2)")):
+        if rows.any() and np.isfinite(d.loc[rows, "tau_over_T"]).any():
+            ax.errorbar(d.loc[rows, "Gamma"], d.loc[rows, "tau_over_T"], err_tau[rows],
+                        ls="none", marker="o", mfc=face, mec=tau_c, ecolor=tau_c, capsize=3,
+                        label=label)
+    if "tau_decay_over_T" in d:
+        ax.errorbar(d["Gamma"], d["tau_decay_over_T"], err_decay, marker="s", ms=5, lw=0.8,
+                    color=decay_c, capsize=3,
+                    label="τ_decay/T = ln 2/(λT): exponential fit above the floor")
     cens = d[~np.isfinite(d["tau_over_T"])]
     if len(cens):
         ax.scatter(cens["Gamma"], cens["tau_lower_bound_over_T"], marker="^",
                    facecolors="none", edgecolors="tab:red", label="τ/T > (censored)")
-    ax.legend(frameon=False)
+    ax.legend(frameon=False, fontsize=8, title=f"error bars: {how}", title_fontsize=8,
+              loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=2)
     ax.set_xlabel("Γ")
     ax.set_ylabel("τ / T")
-    ax.set_title("Half-life of the horizontal speed after a collision")
+    ax.set_ylim(bottom=0)
+    ax.set_title("Decay of the horizontal speed after a collision")
     return fig
 
 

@@ -31,7 +31,18 @@ from analysis import waves
 from analysis.context import FrameStep, RunContext
 from analysis.fields import FIELD_NAMES, bin_edges
 from analysis.readers import Frame
-from analysis.stats import VelocityAutocorrelation, above_floor, aligned_decay, half_life, pearson
+from analysis.stats import (
+    VelocityAutocorrelation,
+    above_floor,
+    aligned_decay,
+    block_jackknife,
+    crossing_condition,
+    decay_curve,
+    decay_fit,
+    decay_half_life,
+    half_life,
+    pearson,
+)
 from granwave.formats import C_T, FIELDS, FLIGHTS, R_DELAY, R_TABLE, U_A, U_P
 
 #: Fewer bins than this make the field correlations meaningless (the narrow tube has
@@ -173,9 +184,30 @@ class Collisions(Observable):
         return Result({}, obs)
 
 
+#: τ's conditioning (docs/model.md, U_a): U_a's slope at the crossing is the least-squares
+#: slope over the lags within this many periods of τ (at most τ/2).
+TAU_SLOPE_WINDOW_OVER_T = 0.05
+#: τ is ill-conditioned where its crossing error δτ exceeds this fraction of τ, or where
+#: U_a never leaves its error band below 1/2 within the lags half the segments reach.
+TAU_ILL_CONDITIONED_FRACTION = 0.05
+#: Blocks of consecutive steady landings for the jackknife errors of τ and τ_decay.
+TAU_BLOCKS = 5
+#: τ_decay's fit runs from the U peak while the mean decay above the floor is at least
+#: this (two half-lives of an exponential) and this many times its standard error.
+TAU_DECAY_LEVEL = 0.25
+TAU_DECAY_SNR = 3.0
+
+
+def _tau_or_bound(segments: np.ndarray, dt: float) -> float:
+    """The half-life of the segments' aligned mean, or where it is censored the span it
+    stays above 1/2 over (a lower bound; the jackknife's replicates)."""
+    tau, span = decay_half_life(segments, dt)
+    return tau if np.isfinite(tau) else span
+
+
 class Decay(Observable):
-    """U_a(t) from each steady U peak to the next landing's start (``U_a.csv``); τ and
-    τ_floor (s and periods)."""
+    """U_a(t) from each steady U peak to the next landing's start (``U_a.csv``); τ with its
+    conditioning and block error, τ_floor and τ_decay (s and periods)."""
 
     files = (U_A,)
 
@@ -204,7 +236,33 @@ class Decay(Observable):
                "tau_floor_over_T": tau_floor / period,
                "tau_floor_err_over_T": _mean_err(each_floor)[1] / period,
                "n_decay_segments": len(segs)}
-        return Result({U_A: table}, obs)
+        return Result({U_A: table}, {**obs, **self._conditioning(segs, dt, tau, period)})
+
+    @staticmethod
+    def _conditioning(segs: np.ndarray, dt: float, tau: float,
+                      period: float) -> dict[str, Any]:
+        """τ's crossing slope and error and its flag, its block jackknife error, and
+        τ_decay with its own (docs/model.md)."""
+        curve, sem = decay_curve(segs)
+        window = min(TAU_SLOPE_WINDOW_OVER_T * period, tau / 2) if np.isfinite(tau) else 0.0
+        slope, err, unresolved = crossing_condition(np.arange(curve.size) * dt, curve, sem,
+                                                    tau, window)
+        tau_decay = decay_fit(segs, dt, TAU_DECAY_LEVEL, TAU_DECAY_SNR)
+        ill = np.isfinite(tau) and (unresolved or err > TAU_ILL_CONDITIONED_FRACTION * tau)
+        return {
+            "tau_crossing_slope_per_T": slope * period,
+            "tau_crossing_err_over_T": err / period,
+            "tau_crossing_unresolved": bool(unresolved),
+            "tau_ill_conditioned": bool(ill),
+            "tau_block_err_over_T": (
+                block_jackknife(segs, lambda s: _tau_or_bound(s, dt), TAU_BLOCKS) / period
+                if np.isfinite(tau) else np.nan),
+            "tau_decay_over_T": tau_decay / period,
+            "tau_decay_err_over_T": (
+                block_jackknife(segs, lambda s: decay_fit(s, dt, TAU_DECAY_LEVEL,
+                                                          TAU_DECAY_SNR), TAU_BLOCKS) / period
+                if np.isfinite(tau_decay) else np.nan),
+        }
 
 
 class Correlations(Observable):

@@ -276,8 +276,10 @@ def dispersion(table: pd.DataFrame, gravity: float) -> pd.DataFrame:
               "lambda_over_H", "lambda_min_over_H", "lambda_max_over_H", "n", "resolved"]]
 
 
-#: Per-run scalars whose mean and spread over seeds the ensemble table reports.
-ENSEMBLE_COLUMNS = ("tau_over_T", "tau_floor_over_T", "peak_U", "collision_velocity",
+#: Per-run scalars whose mean and spread over seeds the ensemble table reports (the mean
+#: of ``tau_ill_conditioned``: the fraction of seeds whose τ is flagged).
+ENSEMBLE_COLUMNS = ("tau_over_T", "tau_decay_over_T", "tau_ill_conditioned",
+                    "tau_floor_over_T", "peak_U", "collision_velocity",
                     "wave_amplitude", "wave_amplitude_half", "wave_amplitude_quarter",
                     "wave_wavelength", "transient_over_T", *(f"r_{n}" for n in FIELD_NAMES))
 
