@@ -24,15 +24,20 @@ Choices (documented once, here):
   Every observable below uses the collisions starting and the snapshots taken after it;
   a run with no steady part (too short, never settling) gets NaN and ``steady_reason``.
 - t_b, "just before" a collision: the last snapshot at or before its start. t_a, "just
-  after": the first snapshot at or after the peak of U(t) that follows it. The r table is
-  also computed with t_a one and two snapshots later and t_b one and two earlier
-  (``r_table.csv``; ``r_<field>_a1`` … ``_b2`` in observables.json).
+  after": the first snapshot at or after the peak of U(t) that follows it (the source's
+  choice, and the r of the tables). The r table is also computed with t_a one and two
+  snapshots later and t_b one and two earlier (``r_table.csv``; ``r_<field>_a1`` … ``_b2``
+  in observables.json), and r against t_a delayed by 0 … 0.3 T (``r_delay.csv``; the
+  slower V_x response: ``r_<field>_delay_quarter`` at 0.25 T).
 - U_a(t): each segment runs from a U peak to the next landing's start (lengths vary; the
   table says how many segments reach each lag). τ is the source's half-life of U_a over the
   lags that at least half of the segments reach; where U_a stays above 1/2 there, τ is
-  censored (NaN, ``tau_censored``, ``tau_lower_bound_over_T`` that span). ``tau_floor`` is
-  the half-life of (U_a − floor)/(1 − floor), floor = U just before the next impact, per
-  segment then averaged: it exists for every run with two steady landings.
+  censored (NaN, ``tau_censored``, ``tau_lower_bound_over_T`` that span). τ is flagged
+  ``tau_ill_conditioned`` where U_a crosses 1/2 too flatly to place the crossing within
+  5 % (U_a's floor sits near 1/2), with a jackknife error over 5 blocks of landings.
+  ``tau_floor`` is the half-life of (U_a − floor)/(1 − floor), floor = U just before the
+  next impact, per segment then averaged; ``tau_decay_over_T`` is the well-conditioned
+  decay time, ln 2 over the rate fitted to that above-floor decay (docs/model.md).
 - The collision velocity is the landing layer's (the disks within two mean diameters of
   the lowest disk of their x bin) mean v_y at the snapshot before the start, carried to
   the start by free fall, relative to the plate.
