@@ -453,6 +453,26 @@ class Flights(Observable):
             "flight_stagger_over_T": fl.stagger(tau)})
 
 
+class PileMotion(Observable):
+    """The pile's motion over the steady part (:func:`analysis.flight.pile_motion`): period
+    1, noisy period 1, period 2, the 2T orbit or irregular, from the phase of its main
+    landings (:func:`analysis.flight.main_landings`) and their lag-1 correlation, and from
+    the Poincaré section of its centre of mass relative to the plate (once a period, the
+    plate at its lowest; heights in cm, scale g/ω²). Scalars ``motion_*``: the class, the
+    lag-1 correlation, the Poincaré clusters (2 alternating, 1, 0 scatter) and the rest of
+    :class:`analysis.flight.Motion`."""
+
+    def conclude(self, ctx: RunContext) -> Result:
+        s, period, p = ctx.series, ctx.period, ctx.params
+        landings, heights = np.array([]), np.array([])
+        if np.isfinite(ctx.start_t):
+            landings = fl.main_landings(ctx.t, s["p"], ctx.weight, p["Gamma"], period)
+            landings = landings[landings >= ctx.start_t]
+            heights = fl.poincare(ctx.t, s["com_y"] - s["y_plate"], period, ctx.start_t)
+        length = p["gravity"] / (2.0 * np.pi * p["f"]) ** 2
+        return Result({}, fl.pile_motion(landings / period, heights, length).as_dict())
+
+
 class Fields(Observable):
     """Every snapshot's binned V_x (/ v0 and cm/s), s, m and h, and the strobe's h
     profiles of the steady part (``fields.npz``); how many snapshots are steady and
@@ -475,4 +495,5 @@ class Fields(Observable):
 
 #: The per-run observables, in the order their scalars enter observables.json.
 OBSERVABLES: tuple[type[Observable], ...] = (
-    RunSummary, Collisions, Decay, Correlations, Autocorrelation, Waves, Flights, Fields)
+    RunSummary, Collisions, Decay, Correlations, Autocorrelation, Waves, Flights, PileMotion,
+    Fields)

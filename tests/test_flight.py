@@ -132,3 +132,169 @@ def test_single_disk_period_two_is_the_exact_map(single_disk):
     assert fl.alternation(md.duration / T) == pytest.approx(
         fl.alternation(exact.duration / T), abs=0.015)
     assert md.rise[md.duration > T] == pytest.approx(exact.rise.max(), rel=1e-3)
+
+
+# --- the pile's motion (analysis.flight.pile_motion) -------------------------------------
+
+LENGTH = 981.0 / (2 * np.pi * 10.0) ** 2  # g/ω² at 10 Hz (cm)
+
+
+def _noisy_period_one(lam: float, sigma: float, rng, n: int = 30):
+    """A period-1 landing map with noise: the phase's deviation follows
+    y_{k+1} = λ y_k + σ ξ (λ < 0: the relaxation of a stable orbit whose multiplier is
+    negative); the Poincaré height follows the landing's timing, with its own jitter."""
+    y = np.zeros(n)
+    for k in range(1, n):
+        y[k] = lam * y[k - 1] + sigma * rng.standard_normal()
+    heights = (5.0 + 40.0 * y + 0.2 * rng.standard_normal(n)) * LENGTH
+    return np.arange(n) + 0.2 + y, heights
+
+
+def _noisy_period_two(a: float, sigma: float, rng, n: int = 30, slip: int | None = None):
+    """A period-2 landing map with noise: branches ±a about the mean phase, jitter σ; the
+    alternation loses a step at landing ``slip`` (the parity changes mid-window)."""
+    sign = (-1.0) ** np.arange(n)
+    if slip is not None:
+        sign[slip:] *= -1
+    y = a * sign + sigma * rng.standard_normal(n)
+    heights = (5.0 + 40.0 * y + 0.2 * rng.standard_normal(n)) * LENGTH
+    return np.arange(n) + 0.2 + y, heights
+
+
+def _kinds(make, windows: int = 200) -> dict[str, float]:
+    kinds = [fl.pile_motion(*make(np.random.default_rng(i)), LENGTH).kind
+             for i in range(windows)]
+    return {k: kinds.count(k) / windows for k in set(kinds)}
+
+
+def test_a_noisy_period_one_is_not_period_two():
+    """λ = −0.3, inside the −0.1 to −0.35 of the tube's noisy period 1 (issue 17), with a
+    jitter of 0.03 T: over 200 windows of 30 landings at most 5 % are called period 2 (2 %
+    measured), the rest noisy period 1 or, where the draw is tight, period 1, but for the
+    windows whose lag-1 correlation falls to −0.5 without clusters (the lag-1 correlation
+    of 30 values scatters by ±0.17), which are irregular (5.5 %)."""
+    share = _kinds(lambda rng: _noisy_period_one(-0.3, 0.03, rng))
+    assert share.get("period 2", 0) <= 0.05
+    assert share.get("noisy period 1", 0) + share.get("period 1", 0) >= 0.85
+    # uncorrelated jitter of 0.05 T: never period 2
+    assert _kinds(lambda rng: _noisy_period_one(0.0, 0.05, rng)).get("period 2", 0) <= 0.01
+    # no jitter to speak of: period 1
+    assert _kinds(lambda rng: _noisy_period_one(-0.3, 0.002, rng)) == {"period 1": 1.0}
+
+
+def test_a_noisy_period_two_is_period_two():
+    """Branches ±0.05 T with a jitter of 0.03 T (lag-1 correlation ≈ −0.7): period 2 in at
+    least 95 % of the windows, and where the parity slips mid-window too."""
+    assert _kinds(lambda rng: _noisy_period_two(0.05, 0.03, rng)).get("period 2", 0) >= 0.95
+    slipped = _kinds(lambda rng: _noisy_period_two(0.05, 0.03, rng, slip=13))
+    assert slipped.get("period 2", 0) >= 0.9
+    # an alternation below MIN_GAP is not a doubling (the e_pw ball's sticking alternation)
+    assert _kinds(lambda rng: _noisy_period_two(0.005, 0.0005, rng)) == {"period 1": 1.0}
+
+
+def test_the_2T_orbit_irregular_and_a_pile_that_does_not_fly():
+    rng = np.random.default_rng(5)
+    n = 30
+    # one landing every two periods at one phase; the height alternates period by period
+    two_t = fl.pile_motion(np.arange(0, n, 2) + 0.6 + 0.01 * rng.standard_normal(n // 2),
+                           (1.0 + 15.0 * (np.arange(n) % 2)) * LENGTH, LENGTH)
+    assert two_t.kind == "2T orbit" and two_t.clusters == 2
+    assert two_t.landings_per_period == pytest.approx(0.5, abs=0.01)
+    # landings at any phase, heights anywhere
+    scatter = fl.pile_motion(np.arange(n) + rng.uniform(0, 1, n),
+                             rng.uniform(0, 20, n) * LENGTH, LENGTH)
+    assert scatter.kind == "irregular" and scatter.clusters == 0
+    # a pile that never flies: its section decides
+    flat = np.full(n, 2.0)
+    assert fl.pile_motion(np.array([]), flat, LENGTH).kind == "period 1"
+    assert fl.pile_motion(np.array([]), flat + 0.5 * LENGTH * (np.arange(n) % 2),
+                          LENGTH).kind == "period 2"
+    # too short a window
+    assert fl.pile_motion(np.arange(5.0), flat[:5], LENGTH).kind == fl.UNDETERMINED
+    exact = fl.pile_motion(np.arange(n) + 0.3, flat, LENGTH)
+    assert exact.kind == "period 1" and np.isnan(exact.lag1) and exact.clusters == 1
+    assert exact.as_dict()["motion_class"] == "period 1"
+
+
+def test_landing_phase_wraps_and_lag1():
+    # a cluster straddling the start of the period stays one cluster
+    assert fl.landing_phase(np.array([3.98, 5.02, 6.99, 8.01])) == pytest.approx(
+        [-0.02, 0.02, -0.01, 0.01], abs=1e-9)
+    assert fl.lag1(np.array([1.0, -1.0, 1.0, -1.0, 1.0, -1.0])) == pytest.approx(-5 / 6)
+    assert np.isnan(fl.lag1(np.array([0.3, 0.3, 0.3, 0.3])))
+
+
+def test_poincare_section_and_main_landings():
+    t = np.arange(0.0, 1.0, 1e-4)
+    h = np.sin(2 * np.pi * t / T)
+    z = fl.poincare(t, h, T, start=0.25, phase=0.25)
+    assert z.size == 7 and z == pytest.approx(np.ones(7), abs=1e-6)  # t = 0.325 … 0.925
+    # landings: a force peak after a flight; a second peak 0.2 T later (the pile's own
+    # collisions, or a hop) is part of it; a peak without a flight before it is not one
+    p = np.zeros_like(t)
+    for at, height in ((0.115, 10.0), (0.135, 6.0), (0.215, 9.0), (0.32, 7.0)):
+        p += height * WEIGHT * np.exp(-0.5 * ((t - at) / 2e-3) ** 2)
+    p[(t > 0.12) & (t < 0.24)] += 2.0 * WEIGHT  # resting on the plate: no flight before 0.215
+    found = fl.main_landings(t, p, WEIGHT, 3.0, T)
+    assert found == pytest.approx([0.115, 0.32], abs=2e-4)
+
+
+#: The exact balls' bifurcations (bench/results/tube.md, granwave.bouncing_ball): the first
+#: period doubling (bisected to 1e-4; √(4 + π²) at e = 0) and where the period-2 orbit's
+#: short flight falls below the 0.2 T hop cut, the start of the 2T orbit (4.596 at both e;
+#: the orbit itself ends at 4.603).
+KNOWN = {E_PW: (3.1822, 4.596), 0.0: (float(np.sqrt(4 + np.pi**2)), 4.596)}
+
+
+@pytest.mark.parametrize("e", [E_PW, 0.0])
+def test_the_exact_balls_change_class_at_their_bifurcations(e):
+    """The classifier on the exact ball's own flights and Poincaré section, over the
+    window the tube bench reads (14 + 30 periods), on a Γ grid of 0.05: period 1 up to
+    the first period doubling (the e_pw ball's sticking alternation at 2.64–2.74
+    included), period 2 from the first grid point past it, the 2T orbit from the first
+    past the end of the period-2 orbit."""
+    step = 0.05
+    grid = np.round(np.arange(2.5, 5.0001, step), 2)
+    kinds = {}
+    for gamma in grid:
+        found, heights = fl.exact_motion(float(gamma), e, 10.0, 981.0, 14, 30)
+        kinds[float(gamma)] = fl.pile_motion(found.landing / T, heights, LENGTH).kind
+    doubling, two_t = KNOWN[e]
+    assert all(k == "period 1" for g, k in kinds.items() if g < doubling)
+    first_p2 = min(g for g, k in kinds.items() if k == "period 2")
+    first_2t = min(g for g, k in kinds.items() if k == "2T orbit")
+    assert doubling < first_p2 <= doubling + step
+    assert two_t < first_2t <= two_t + step
+    assert all(k == "2T orbit" for g, k in kinds.items() if g >= first_2t)
+    if e == 0.0:  # the completely inelastic ball goes straight from period 2 to the 2T orbit
+        assert all(k == "period 2" for g, k in kinds.items() if first_p2 <= g < first_2t)
+
+
+def test_the_2T_orbit_starts_where_the_short_flight_drops_below_the_hop_cut():
+    """The exact map itself: at Γ = 4.59 the period-2 orbit's short flight lasts 0.245 T,
+    at 4.60 0.157 T (below the 0.2 T cut), at 4.61 the orbit is gone (one 1.5 T flight)."""
+    from granwave import bouncing_ball as bb
+
+    for gamma, short in ((4.59, True), (4.60, False)):
+        gaps = np.diff(bb.landings(gamma, 0.0, 260)[200:]) / (2 * np.pi)
+        assert (gaps.min() < 1.0) == short
+    impacts = [i.flight / (2 * np.pi)
+               for _, i in zip(range(3000), bb.bounce(4.61, 0.0), strict=False)]
+    assert min(f for f in impacts[-100:] if f > 0.01) == pytest.approx(1.5, abs=0.01)
+
+
+def test_the_pile_motion_observable_reports_its_scalars(tmp_path):
+    """analyse_run writes the motion_* scalars of analysis.observables.PileMotion; the
+    planted run's 8 periods are too short a window for a class (MIN_PERIODS)."""
+    from analysis.pipeline import analyse_run
+    from tests.test_pipeline import OPTS, plant_run
+
+    (tmp_path / "run").mkdir()
+    obs = analyse_run(plant_run(tmp_path / "run"), OPTS, out_dir=tmp_path / "out")
+    motion = {k: v for k, v in obs.items() if k.startswith("motion_")}
+    assert set(motion) == {f"motion_{k}" for k in fl.Motion.__dataclass_fields__
+                           if k != "kind"} | {"motion_class"}
+    assert motion["motion_class"] == fl.UNDETERMINED and motion["motion_n_periods"] == 8
+    # one landing a period, all at the planted force peak's phase
+    assert motion["motion_landings_per_period"] == pytest.approx(1.0)
+    assert motion["motion_phase_spread_over_T"] == pytest.approx(0.0, abs=1e-9)
