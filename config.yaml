@@ -16,8 +16,8 @@ systems:
     Gamma: [1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 5.0, 5.5, 6.0, 6.5, 7.0]
     f: [10.0]
   # the narrow-tube check: about 5 disks wide and 10 deep, between frictional side walls
-  # as an experimental tube has them (bench/results/tube.md: periodic and walled piles
-  # leave the ball alike; the walled ones alternate less at Γ <= 2.8)
+  # as an experimental tube has them (bench/results/tube.md: walled and periodic piles
+  # of depth 10 both move in period 1, noisily from Γ = 2.5, and double from Γ = 4)
   tube:
     W: 1.0
     N: 50
