@@ -21,44 +21,62 @@ harmonic pattern).
 
 Order parameters
 ----------------
-Powers are compared band-wide: the mean of Q(n, ·) over a window of ±:data:`BAND` cycles
-per period (at least one bin) around each ε, over the noise level of n, the median of
-Q(n', ε) over the bins outside the f/2, f/4 and static bands (|ε − ε_c| ≤ BAND for
-ε_c = 1/2, 1/4, 0) and over n' = n − 2 … n + 2 (:data:`NOISE_POOL`, so that a short run's
-few off-band bins do not make the level itself noisy). A drifting or phase-slipping
-pattern spreads over the window, whose width lets a pattern keep its phase for about
-1/(2·BAND) = 10 periods. Noise gives every ε the same expected power, so orders of noise
-stay near 1. Per field:
+Powers are compared band-wide, in a band of ±h = ⌊BAND·K⌋ bins (±:data:`BAND` cycles per
+period, at least one bin) around each ε. The one-sided spectrum (ε ∈ [0, 1/2]) keeps an
+interior line in one bin of its two, +ε and its mirror −ε, while a line at ε = 0 or 1/2
+is its own mirror: counted one-sided, an f/4 pattern held half the power of an f/2 one of
+the same mean square and scored half its order. A band therefore counts every bin with
+its two-sided multiplicity w_j (2 inside, 1 at ε = 0 and 1/2; :func:`band_weights`), so
+that it sums a line's whole power wherever it lies, and a band's order is
 
-- ``half``, ``quarter``, ``static``: the window's order centred on ε = 1/2, 1/4, 0, the
+    order = 1 + (Σ_band w_j Q(n, j) − N_n Σ_band w_j) / ((2h + 1) N_n),
+
+1 plus the band's excess power over the noise power of one band width (2h + 1 two-sided
+bins). A pattern of a given mean square has the same order in every band (the f/2 and
+f/4 bands, the static band at ε = 0, or an unlocked line between), and noise has order 1
+on average everywhere. N_n, the noise level of wavenumber n, is the expected power of a
+noise bin: the mean of row n's bins outside the f/2, f/4 and static bands, less any bin
+above :data:`NOISE_CLIP` × a first level and its ε-neighbours (a line among them); not the
+median, which for powers of few degrees of freedom lies below the mean (ln 2 of it for one
+complex value), and not a pool over neighbouring n, which misstates the real fields'
+level where it falls steeply with n. A drifting or phase-slipping pattern spreads over
+the band, whose width lets a pattern keep its phase for about 1/(2·BAND) = 10 periods.
+Per field:
+
+- ``half``, ``quarter``, ``static``: the band's order centred on ε = 1/2, 1/4, 0, the
   largest over n;
-- ``line``: the strongest window that is a local maximum in ε with ε ≥ 2·BAND (slower
-  changes than one cycle per 10 periods count as static; the static band's tail falls off
-  monotonically and is no line), over every n; ``line_eps`` its frequency (the centroid of
-  the noise-subtracted power in the window) and ``line_n`` its wavenumber index.
+- ``line``: the strongest band with ε ≥ 2·BAND (slower changes than one cycle per 10
+  periods count as static) whose order is the largest within ±h of it (the static band's
+  tail and noise red in time fall off monotonically, and a fluctuation on their slope is
+  no line), over every n but n = bins/2 (a two-bin alternation);
+  ``line_eps`` its frequency (the centroid of the noise-subtracted power in the window)
+  and ``line_n`` its wavenumber index.
 
-The thresholds :data:`WAVE_SIGNIFICANCE` and :data:`STATIC_SIGNIFICANCE` come from
-measured false-positive rates (bench/waves_validation.py, 2000 trials per noise model,
-40 bins, K = 28 and 108 periods, P = 40): white noise; noise fresh each period and frozen
-within it (a pile in flight: the worst case, since the P phases then add no independent
-samples); noise red in time (AR(1), correlation time one and ten periods); noise whose
-level is modulated by the bounce (bursts after each landing); noise on top of a strong
-static pattern and of a T-periodic one. The validation's md file gives the rates.
+The largest order noise reaches over a run is not independent of the run: it falls as K
+widens the bands and shortens a single row's noise estimate's scatter, and rises with the
+number of wavenumbers searched (bins/2). The thresholds, :func:`wave_threshold` and
+:func:`static_threshold`, are therefore calibrated per (K, bins) (:data:`THRESHOLDS`,
+bench/waves_validation.py: 2000 trials per noise model at the shortest K of each h and
+on 40 and 80 bins, P = 40): above 1.1 × the 0.999 quantile of the largest orders of noise
+fresh each period and frozen within it (a pile in flight: the P phases then add no
+independent samples) and of noise red over one period (AR(1)). The validation's md file
+gives the false-positive rates of every noise model (also white noise, noise red over ten
+periods, noise modulated by the bounce, noise on a strong static or T-periodic pattern).
 
 State
 -----
-Each field is classified alone. If its line order reaches :data:`WAVE_SIGNIFICANCE`, the
+Each field is classified alone. If its line order reaches :func:`wave_threshold`, the
 line's frequency decides: within :data:`LOCK` of 1/2 "f/2", of 1/4 "f/4", else "other"
 with detail "unlocked" (a pattern locked to neither, e.g. one repeating every ~3 periods;
 a pattern whose nodes slide by more than LOCK·λ per period is Doppler-shifted out of lock
-too). Else "other"/"static" if the static order reaches :data:`STATIC_SIGNIFICANCE` (a
+too). Else "other"/"static" if the static order reaches :func:`static_threshold` (a
 frozen or slowly wandering pattern); else "none". The run's state is that of the field
 with the strongest f/2 or f/4 line (the deciding field); without one, "other" if a field
 says so, else "none"; ``secondary`` names the other locked band where some field's order
 there also reaches the threshold (f/2 and f/4 together). An "other" run whose
 ``amplitude_field`` pattern (the surface, cm) is below ``min_amplitude`` is "none": a
 frozen roughness of the grain scale is not a pattern. A locked f/2 or f/4 line needs no
-such floor: noise never reaches the order threshold there, and at high f (plate
+such floor: noise does not reach the order threshold there, and at high f (plate
 amplitude A < a grain) a V_x wave visible in its space-time image moves the surface by
 less than half a radius (phase profile, f = 31.25 Hz, Γ = 2: 0.04 cm). The result lists
 each field's orders and state, so that a second field's agreement can be checked.
@@ -66,12 +84,21 @@ each field's orders and state, so that a second field's agreement can be checked
 Amplitude and wavelength
 ------------------------
 The pattern of a band is the field band-passed in ε (no window). Its mean square over x
-and over the periods is taken at the phase of the period where it is largest (picked on a
-running mean over ±:data:`PHASE_SMOOTH` of the period), less the noise's expected in-band
-mean square. The amplitude a is that of the standing wave a·cos(kx)·g_k whose strobe
-sequence g_k is the band's own: (−1)^k for f/2 (a = √2 rms), cos(πk/2 + θ) for f/4 and an
-unlocked line (a = 2 rms), 1 for static (a = √2 rms); i.e. the crest height at the
-antinode, at the pattern's strongest phase of the period.
+and over the periods, less the noise's expected in-band mean square at the same phase
+(the band's Σ w_j times the mean power of a noise bin at that phase, over x and the noise
+bins, lines clipped: :func:`robust_mean`), is taken at the phase of the period where it is
+largest (picked on a running mean over ±:data:`PHASE_SMOOTH` of the period). Noise alone
+leaves the fluctuation of that difference: for noise frozen within each period (rms σ,
+n_x bins) the band's mean square E = Σ w_j σ²(1 − 1/n_x)/K scatters by
+E √(2/dof_band + 2/dof_noise), dof = (n_x − 1) Σ w_j over the band and the noise bins, and
+the amplitude left has the mean 0.41 √(c σ_E) (c = 2, 4 for f/2, f/4), e.g. 0.02 cm
+(f/2) and 0.04 cm (f/4) for σ = 0.3 cm at K = 28; noise independent between the phases
+adds the bias of picking the largest of them. The amplitude a is that of the standing
+wave a·cos(kx)·g_k whose strobe sequence g_k is the band's own: (−1)^k for f/2
+(a = √2 rms), cos(πk/2 + θ) for f/4 and an unlocked line (a = 2 rms), 1 for static
+(a = √2 rms); i.e. the crest height at the antinode, at the pattern's strongest phase of
+the period (the factor :data:`BAND_SHAPE`, (peak/rms)² of g_k, which turns a mean square
+into a crest height; it does not enter the orders).
 Its spread is the standard deviation of the same quantity over blocks of 4 periods. The
 dominant wavenumber index n* is quantised by the periodic box: λ = W/n*, and a box-free
 λ lies in [W/(n* + ½), W/(n* − ½)] (the resolution). ``wavelength_centroid`` is W over
@@ -83,6 +110,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.ndimage import maximum_filter1d
 
 #: Fewer x bins than this let noise pass for a wave (see the module docstring).
 MIN_BINS = 8
@@ -94,20 +122,41 @@ MIN_BINS = 8
 
 #: Half-width (cycles per period) of the f/2, f/4 and static bands of the folded spectrum.
 BAND = 0.05
-#: Line order (band-wide, largest over n) that makes a wave: above every one of 2000 trials
-#: of the worst noise model (fresh each period, frozen within it), whose largest line order
-#: was 13.7 at K = 28 periods and 4.8 at K = 108 (bench/results/waves_validation.md).
-WAVE_SIGNIFICANCE = 15.0
-#: Static-band order that makes a frozen (T-periodic) pattern (the same noise: 10.7 at
-#: K = 28; noise red over one period reaches 27, in 2.6 % of trials above this).
-STATIC_SIGNIFICANCE = 15.0
 #: A line within this many cycles per period of 1/4 or 1/2 is locked to f/4 or f/2 (a
 #: pattern that slips a quarter of its cycle every 8 periods still is).
 LOCK = 0.04
-#: Neighbouring wavenumbers either side pooled into each one's noise level.
+#: Neighbouring wavenumbers either side whose median sets each one's clip level.
 NOISE_POOL = 2
-#: Fewer whole periods than this: the thresholds above are measured down to K = 28.
+#: A pooled noise bin above this many times the pool's median is a line, left out of the
+#: noise level with its ε-neighbours (pure noise: one bin in 10⁶ of a 2-complex-dof power,
+#: one in 10³ of a 1-complex-dof power, which leaves the mean 0.8 % low).
+NOISE_CLIP = 10.0
+#: Fewer whole periods than this: the thresholds below are measured down to K = 28.
 MIN_PERIODS = 28
+#: The shortest and the longest run (K a multiple of 4) of each band half-width
+#: h = ⌊BAND·K⌋ = 1 … 5, and the bin counts (the main box's 40, the phase profile's 80), at
+#: which the thresholds are calibrated.
+CALIBRATED_PERIODS = (28, 36, 40, 56, 60, 76, 80, 96, 100)
+CALIBRATED_BINS = (40, 80)
+#: (line, static) order that makes a wave, a frozen pattern, per calibrated (K, bins):
+#: 1.1 × the 0.999 quantile, over 2000 trials, of the largest line (static) order of
+#: noise fresh each period and frozen within it, and of noise red over one period (AR(1)),
+#: whichever is larger, rounded up to 0.5; then made non-increasing in K and
+#: non-decreasing in bins (bench/waves_validation.py, bench/results/waves_validation.md).
+THRESHOLDS = {
+    (28, 40): (22.0, 24.0), (28, 80): (30.5, 25.5),
+    (36, 40): (18.5, 24.0), (36, 80): (20.0, 24.0),
+    (40, 40): (14.5, 18.0), (40, 80): (16.0, 18.0),
+    (56, 40): (14.0, 15.5), (56, 80): (16.0, 17.0),
+    (60, 40): (9.5, 13.0), (60, 80): (11.0, 13.5),
+    (76, 40): (9.5, 13.0), (76, 80): (9.5, 13.0),
+    (80, 40): (8.5, 12.0), (80, 80): (9.5, 12.0),
+    (96, 40): (8.0, 12.0), (96, 80): (8.5, 12.0),
+    (100, 40): (7.0, 9.5), (100, 80): (7.5, 11.0),
+}
+#: The thresholds of the shortest run on 40 bins (the largest of the main box).
+WAVE_SIGNIFICANCE = THRESHOLDS[(MIN_PERIODS, 40)][0]
+STATIC_SIGNIFICANCE = THRESHOLDS[(MIN_PERIODS, 40)][1]
 #: Half-width (fraction of the period) of the running mean that picks the amplitude's phase.
 PHASE_SMOOTH = 0.05
 #: Periods per block of the amplitude's spread.
@@ -120,6 +169,43 @@ BAND_CENTRES = {"f/2": 0.5, "f/4": 0.25, "static": 0.0}
 #: alternating (f/2) and constant (static) have 1, a cos(πk/2 + θ) (f/4) and an unlocked
 #: line 2.
 BAND_SHAPE = {"f/2": 1.0, "static": 1.0, "f/4": 2.0, "line": 2.0}
+
+
+def _threshold(periods: int, bins: int, which: int) -> float:
+    """THRESHOLDS[·][which] for ``periods`` and ``bins``. In K: linear between the
+    calibrated K of the same band half-width at and around ``periods`` (the largest order
+    of noise falls with K, convexly, so the chord lies above it), the nearest one below
+    where ``periods`` lies past them, K = 100's beyond h = 5 (K ≥ 120). In bins: the
+    calibrated bin count at or above ``bins``; beyond 80 bins, not calibrated, raised by
+    the table's largest 40 → 80 ratio per doubling."""
+    same = [k for k in CALIBRATED_PERIODS if half_width(k) == half_width(periods)] \
+        or [CALIBRATED_PERIODS[-1]]
+    k0 = max([k for k in same if k <= periods] or same[:1])
+    k1 = min([k for k in same if k >= periods] or [k0])
+
+    def at(b: int) -> float:
+        v0, v1 = THRESHOLDS[(k0, b)][which], THRESHOLDS[(k1, b)][which]
+        return v0 if k1 == k0 else v0 + (v1 - v0) * (periods - k0) / (k1 - k0)
+
+    lo, hi = (at(b) for b in CALIBRATED_BINS)
+    if bins <= CALIBRATED_BINS[0]:
+        return lo
+    if bins <= CALIBRATED_BINS[1]:
+        return hi
+    ratio = max(THRESHOLDS[(k, CALIBRATED_BINS[1])][which]
+                / THRESHOLDS[(k, CALIBRATED_BINS[0])][which] for k in CALIBRATED_PERIODS)
+    return hi * ratio ** np.log2(bins / CALIBRATED_BINS[1])
+
+
+def wave_threshold(periods: int, bins: int) -> float:
+    """Line order that makes a wave in a field of ``periods`` whole periods on ``bins`` x
+    bins (:data:`THRESHOLDS`)."""
+    return _threshold(periods, bins, 0)
+
+
+def static_threshold(periods: int, bins: int) -> float:
+    """Static-band order that makes a frozen pattern (:data:`THRESHOLDS`)."""
+    return _threshold(periods, bins, 1)
 
 
 def strobe_cube(values: np.ndarray, t_over_T: np.ndarray) -> tuple[np.ndarray, int]:
@@ -147,18 +233,45 @@ def _pattern(cube: np.ndarray) -> np.ndarray:
     return cube - cube.mean(axis=2, keepdims=True)
 
 
+def half_width(k: int) -> int:
+    """Half-width in bins of every band and window: ⌊BAND·K⌋, at least one bin."""
+    return max(1, int(np.floor(BAND * k + 1e-9)))
+
+
+def fold_weights(k: int) -> np.ndarray:
+    """Two-sided multiplicity of each one-sided bin ε = j/K, j = 0 … K/2: 2 for an interior
+    bin (it stands for +ε and its mirror −ε), 1 for ε = 0 and the Nyquist bin ε = 1/2
+    (their own mirrors). Σ_j w_j |X_j|² is Parseval's sum over the whole spectrum."""
+    w = np.full(k // 2 + 1, 2.0)
+    w[0] = 1.0
+    if k % 2 == 0:
+        w[-1] = 1.0
+    return w
+
+
+def band_weights(k: int) -> np.ndarray:
+    """``[c, j]``: w_j where the one-sided bin j lies in the two-sided band centred on c,
+    i.e. ±j within half_width(k) bins of ±c (mod K), else 0. Row c sums a line's whole
+    power (both mirror images) wherever c lies: Σ_j B[c, j] Q_j is the band's share of
+    Parseval's sum, and Σ_j B[c, j] the number of two-sided bins it spans (2h + 1 at
+    ε = 0 and 1/2, where a band is its own mirror, 2(2h + 1) between)."""
+    h = half_width(k)
+    j = np.arange(k // 2 + 1)
+    c = j[:, None]
+    d = np.minimum(np.abs(j[None, :] - c), np.minimum(j[None, :] + c, k - j[None, :] - c))
+    return np.where(d <= h, fold_weights(k)[None, :], 0.0)
+
+
 def _band_masks(k: int, extra: float | None = None
                 ) -> tuple[np.ndarray, dict[str, np.ndarray], np.ndarray]:
-    """ε = j/K for j = 0 … K/2, the mask of each band and that of the noise bins; with
-    ``extra`` (cycles per period) also a band ``"line"`` there, not excluded from the
-    noise bins."""
+    """ε = j/K for j = 0 … K/2, the mask of each band (the bins within half_width(k) of
+    its centre) and that of the noise bins (outside every band); with ``extra`` (cycles
+    per period) also a band ``"line"`` there, excluded from the noise bins too."""
     eps = np.arange(k // 2 + 1) / k
-    width = max(BAND, 1.0 / k) + 1e-12
+    width = half_width(k) / k + 1e-9
     bands = {name: np.abs(eps - c) <= width for name, c in BAND_CENTRES.items()}
     if extra is not None:
-        noise = ~np.logical_or.reduce(list(bands.values()))
         bands["line"] = np.abs(eps - extra) <= width
-        return eps, bands, noise
     noise = ~np.logical_or.reduce(list(bands.values()))
     return eps, bands, noise
 
@@ -172,6 +285,7 @@ class FoldedSpectrum:
     n: np.ndarray      # wavenumber index, k = 2πn/W
     periods: int
     samples_per_period: int
+    bins: int          # x bins of the field
 
 
 def folded_spectrum(values: np.ndarray, t_over_T: np.ndarray) -> FoldedSpectrum:
@@ -186,17 +300,70 @@ def folded_spectrum(values: np.ndarray, t_over_T: np.ndarray) -> FoldedSpectrum:
     half = nx // 2
     n = np.arange(1, half + 1)
     q = p[:, n] + np.where(n < nx - n, p[:, (nx - n) % nx], 0.0)  # ±n combined
-    return FoldedSpectrum(q.T, np.arange(k // 2 + 1) / k, n, k, per)
+    return FoldedSpectrum(q.T, np.arange(k // 2 + 1) / k, n, k, per, nx)
 
 
-def _noise_level(off_band: np.ndarray) -> np.ndarray:
-    """Noise level per wavenumber: the median of the off-band powers of n − NOISE_POOL …
-    n + NOISE_POOL (rows of ``off_band``), pooled so that a short run's few off-band bins
-    do not make the level itself noisy."""
-    rows = off_band.shape[0]
-    out = np.array([np.median(off_band[max(i - NOISE_POOL, 0): i + NOISE_POOL + 1])
-                    for i in range(rows)])
-    return np.where(out > 0, out, np.finfo(float).tiny)
+def robust_mean(values: np.ndarray, noise_bins: np.ndarray, level: float | None = None
+                ) -> float:
+    """Mean of ``values[..., j]`` over the noise bins j, less any bin above
+    :data:`NOISE_CLIP` × ``level`` (default: the median of those bins) and its two
+    ε-neighbours (a line's Hann main lobe): the expectation of a noise bin's power, not
+    the median, which for powers of few degrees of freedom lies below the mean (ln 2 = 0.69
+    of it for one complex value, 0.84 for two), and not pulled up by a line that falls
+    among the noise bins."""
+    pool = values[..., noise_bins]
+    cut = NOISE_CLIP * (float(np.median(pool)) if level is None else level)
+    above = values > cut
+    high = above.copy()
+    high[..., 1:] |= above[..., :-1]
+    high[..., :-1] |= above[..., 1:]
+    keep = noise_bins & ~high
+    mean = float(values[keep].mean()) if keep.any() else float(np.median(pool) / np.log(2))
+    return mean if mean > 0 else float(np.finfo(float).tiny)
+
+
+def _smooth_in_n(levels: np.ndarray, extra: int = 0) -> np.ndarray:
+    """Each row's level replaced by the least-squares line through the logarithms of the
+    2·NOISE_POOL + 1 rows around it (n − NOISE_POOL … n + NOISE_POOL, shifted inwards at
+    the ends of the range), taken at n; ``extra`` rows more, the last line extended."""
+    logs = np.log(np.maximum(levels, np.finfo(float).tiny))
+    rows = logs.size
+    span = min(2 * NOISE_POOL + 1, rows)
+    out = np.empty(rows + extra)
+    for i in range(rows + extra):
+        lo = min(max(i - NOISE_POOL, 0), rows - span)
+        x = np.arange(lo, lo + span) - i
+        y = logs[lo: lo + span]
+        dx = x - x.mean()
+        slope = float((dx * (y - y.mean())).sum() / (dx * dx).sum()) if span > 1 else 0.0
+        out[i] = np.exp(y.mean() - slope * x.mean())
+    return out
+
+
+def _paired(n: np.ndarray, bins: int) -> np.ndarray:
+    """Rows whose wavenumber n has a mirror −n ≠ n in x (all but n = bins/2)."""
+    return n < bins - n
+
+
+def _noise_level(q: np.ndarray, noise_bins: np.ndarray, bins: int) -> np.ndarray:
+    """Noise level per wavenumber n (rows of Q, n = 1 … bins/2): the mean power of row
+    n's own noise bins, less the bins above NOISE_CLIP × a first level and their
+    ε-neighbours (:func:`robust_mean`). The first level, which only sets that cut, is the
+    rows' median smoothed over n ± NOISE_POOL by a line through the logarithms
+    (:func:`_smooth_in_n`), so that a short run's few noise bins per row cannot put the cut
+    below the noise itself. The level is not pooled over n: the real fields' noise falls
+    5–20 times from n = 1 to 4, and any pool over neighbouring rows misstates it there
+    (a mean over n ± 2 by 0.6–1.5 times, the old median by down to 0.1 at n = 1); the
+    noisier estimate of a short run's single row is paid for in the calibrated thresholds.
+    The row n = bins/2, its own mirror in x (one Fourier coefficient where the others have
+    two, ±n), is left out of the first level and cut at half of it, extended."""
+    n = np.arange(1, q.shape[0] + 1)
+    pair = _paired(n, bins)
+    extra = int((~pair).sum())
+    first = _smooth_in_n(np.median(q[pair][:, noise_bins], axis=1), extra)
+    first[pair.size - extra:] *= 0.5
+    level = np.array([robust_mean(q[i:i + 1], noise_bins, first[i]) for i in range(n.size)])
+    return np.maximum(level, np.finfo(float).tiny)
 
 
 @dataclass(frozen=True)
@@ -215,50 +382,62 @@ class FieldOrder:
     detail: str       # "static" or "unlocked" for "other", else ""
 
 
-def _windowed(q: np.ndarray, k: int) -> np.ndarray:
-    """Mean of Q over a band's width around every ε bin. The folded spectrum is even
-    about ε = 0 and ε = 1/2, so reflecting it at both ends is exact."""
-    half = max(1, int(round(BAND * k)))
-    padded = np.concatenate([q[:, half:0:-1], q, q[:, -2:-half - 2:-1]], axis=1)
-    kernel = np.ones(2 * half + 1) / (2 * half + 1)
-    return np.apply_along_axis(np.convolve, 1, padded, kernel, mode="valid")
+def band_orders(spectrum: FoldedSpectrum) -> tuple[np.ndarray, np.ndarray]:
+    """``order[n, c]`` for a band centred on every bin c, and the noise level per n.
+
+    order = 1 + (Σ_j B[c, j] Q(n, j) − N_n Σ_j B[c, j]) / ((2h + 1) N_n), B =
+    :func:`band_weights`, N_n the noise level per bin (:func:`_noise_level`): 1 plus the
+    band's excess power, both mirror images of a line counted, over the noise power of one
+    band width (2h + 1 two-sided bins). A pattern of a given mean square has the same order
+    in every band (ε = 1/2 and 0, where a line is its own mirror, or between); noise has
+    order 1 on average everywhere."""
+    k = spectrum.periods
+    _, _, noise_bins = _band_masks(k)
+    q = spectrum.power
+    noise = _noise_level(q, noise_bins, spectrum.bins)
+    b = band_weights(k)
+    ref = 2 * half_width(k) + 1
+    excess = q @ b.T - noise[:, None] * b.sum(axis=1)[None, :]
+    return 1.0 + excess / (ref * noise[:, None]), noise
 
 
 def field_order(spectrum: FoldedSpectrum) -> FieldOrder:
     """Order parameters and state of one field from its folded spectrum."""
     k = spectrum.periods
-    eps, _, noise_bins = _band_masks(k)
+    eps = spectrum.eps
     q = spectrum.power
-    noise = _noise_level(q[:, noise_bins])
-    order = _windowed(q, k) / noise[:, None]                   # [n, ε]
+    order, noise = band_orders(spectrum)                         # [n, ε]
+    # n = bins/2 (a two-bin alternation, its own mirror in x) is no wave's wavenumber
+    order = np.where(_paired(spectrum.n, spectrum.bins)[:, None], order, 0.0)
     at = {name: int(np.argmin(np.abs(eps - c))) for name, c in BAND_CENTRES.items()}
     i_half, i_quarter = int(order[:, at["f/2"]].argmax()), int(order[:, at["f/4"]].argmax())
     o_half, o_quarter = float(order[i_half, at["f/2"]]), float(order[i_quarter, at["f/4"]])
     o_static = float(order[:, at["static"]].max())
-    # the strongest line away from the static band, and where it sits: a local maximum in
-    # ε (the tail of the static band or its window leakage falls off monotonically)
-    left = np.concatenate([order[:, 1:2], order[:, :-1]], axis=1)
-    right = np.concatenate([order[:, 1:], order[:, -2:-1]], axis=1)
-    peaks = np.where((order >= left) & (order >= right) & (eps >= 2 * BAND)[None, :],
-                     order, 0.0)
+    # the strongest line away from the static band, and where it sits: the largest order
+    # within its own band (±h; the order is even about ε = 0 and 1/2), so that neither the
+    # tail of the static band nor noise red in time, which fall off monotonically, nor a
+    # fluctuation on their slope passes for a line
+    h = half_width(k)
+    local = maximum_filter1d(order, size=2 * h + 1, axis=1, mode="mirror")
+    peaks = np.where((order >= local) & (eps >= 2 * BAND)[None, :], order, 0.0)
     i, j = np.unravel_index(int(peaks.argmax()), peaks.shape)
     i, j = int(i), int(j)
     o_line = float(peaks[i, j])
     # its frequency: the centroid of the noise-subtracted power over the window
-    h = max(1, int(round(BAND * k)))
     near = np.arange(max(j - h, 0), min(j + h, eps.size - 1) + 1)
     excess = np.clip(q[i, near] - noise[i], 0.0, None)
     line_eps = float((eps[near] * excess).sum() / excess.sum()) if excess.sum() > 0 \
         else float(eps[j])
+    bins = spectrum.bins
     detail = ""
-    if o_line >= WAVE_SIGNIFICANCE:
+    if o_line >= wave_threshold(k, bins):
         if abs(line_eps - 0.5) <= LOCK:
             state = "f/2"
         elif abs(line_eps - 0.25) <= LOCK:
             state = "f/4"
         else:
             state, detail = "other", "unlocked"
-    elif o_static >= STATIC_SIGNIFICANCE:
+    elif o_static >= static_threshold(k, bins):
         state, detail = "other", "static"
     else:
         state = "none"
@@ -299,14 +478,14 @@ def pattern_amplitude(values: np.ndarray, t_over_T: np.ndarray, band: str,
     _, bands, noise_bins = _band_masks(k, line_eps if band == "line" else None)
     spec = np.fft.rfft(g, axis=0)
     power = np.abs(spec) ** 2                               # [ε, φ, x]
-    weight = np.where((np.arange(k // 2 + 1) > 0) & (np.arange(k // 2 + 1) < k - np.arange(
-        k // 2 + 1)), 2.0, 1.0)
-    # Parseval: mean over periods of b² = Σ_j w_j |G_j|² / K²; noise expected per bin
-    noise_per_bin = np.median(power[noise_bins], axis=0)    # [φ, x]
-    noise_ms = float((weight[bands[band]].sum() * noise_per_bin).mean() / k**2)
+    # Parseval: mean over periods of b² = Σ_j w_j |G_j|² / K²; the noise's expected share
+    # of it at each phase: the band's Σ w_j times the mean power of a noise bin there
+    # (over x and the noise bins, lines left out: robust_mean)
+    per_bin = np.array([robust_mean(power[:, f, :].T, noise_bins) for f in range(per)])
+    noise_ms = fold_weights(k)[bands[band]].sum() * per_bin / k**2   # [φ]
     spec[~bands[band]] = 0.0
     b = np.fft.irfft(spec, n=k, axis=0)
-    ms_phase = (b**2).mean(axis=(0, 2))                     # [φ]
+    ms_phase = (b**2).mean(axis=(0, 2)) - noise_ms          # [φ], noise subtracted
     # the phase is picked on a circular running mean over PHASE_SMOOTH of the period, so
     # that the largest of P noisy estimates does not bias the amplitude up
     span = max(1, int(round(PHASE_SMOOTH * per)))
@@ -315,11 +494,11 @@ def pattern_amplitude(values: np.ndarray, t_over_T: np.ndarray, band: str,
                          kernel, mode="valid")
     best = int(smooth.argmax())
     factor = 2.0 * BAND_SHAPE.get(band, 2.0)  # (√2 of the x-rms)² × (peak / rms in t)²
-    amp = float(np.sqrt(factor * max(smooth[best] - noise_ms, 0.0)))
+    amp = float(np.sqrt(factor * max(smooth[best], 0.0)))
     nb = k // BLOCK_PERIODS
     near = (best + np.arange(-span, span + 1)) % per
     blocks = (b[: nb * BLOCK_PERIODS][:, near] ** 2).reshape(nb, -1).mean(axis=1)
-    each = np.sqrt(factor * np.clip(blocks - noise_ms, 0.0, None))
+    each = np.sqrt(factor * np.clip(blocks - noise_ms[near].mean(), 0.0, None))
     spread = float(each.std(ddof=1)) if nb > 1 else float("nan")
     return PatternAmplitude(amp, spread, nb, best / per)
 
@@ -340,10 +519,11 @@ def wavelength(spectrum: FoldedSpectrum, band: str, width: float,
                line_eps: float | None = None) -> Wavelength:
     """Dominant n of ``band`` (largest noise-subtracted band power) and λ (cm); ``band``
     and ``line_eps`` as in :func:`pattern_amplitude`."""
-    _, bands, noise_bins = _band_masks(spectrum.periods, line_eps if band == "line" else None)
+    k = spectrum.periods
+    _, bands, noise_bins = _band_masks(k, line_eps if band == "line" else None)
     q = spectrum.power
-    excess = q[:, bands[band]].sum(axis=1) - bands[band].sum() * _noise_level(
-        q[:, noise_bins])
+    w = np.where(bands[band], fold_weights(k), 0.0)    # both mirror images (Parseval)
+    excess = q @ w - w.sum() * _noise_level(q, noise_bins, spectrum.bins)
     i = int(excess.argmax())
     n = int(spectrum.n[i])
     near = slice(max(i - 1, 0), min(i + 2, len(excess)))
@@ -371,7 +551,9 @@ class WaveClassification:
     periods: int
     samples_per_period: int
     secondary: str = ""             # the other locked band where a field's order there
-                                    # also reaches WAVE_SIGNIFICANCE (a mixed pattern)
+                                    # also reaches wave_threshold (a mixed pattern)
+    threshold: float = float("nan")         # wave_threshold(periods, bins) of the run
+    static_threshold: float = float("nan")  # static_threshold(periods, bins)
 
     def as_dict(self, prefix: str = "wave_") -> dict[str, float | int | str]:
         """Flat scalars for observables.json (keys start with ``prefix``)."""
@@ -391,7 +573,8 @@ class WaveClassification:
             "wavelength_max": self.wavelength.wavelength_max,
             "wavelength_centroid": self.wavelength.wavelength_centroid,
             "periods": self.periods, "samples_per_period": self.samples_per_period,
-            "secondary": self.secondary,
+            "secondary": self.secondary, "threshold": self.threshold,
+            "static_threshold": self.static_threshold,
         }
         for name, o in self.fields.items():
             out.update({f"{name}_order_half": o.half, f"{name}_order_quarter": o.quarter,
@@ -455,11 +638,13 @@ def classify(
         state, detail = "none", ""
     spectrum = spectra[deciding if deciding else amplitude_field]
     other_band = {"f/2": "quarter", "f/4": "half"}.get(state)
+    threshold = wave_threshold(spectrum.periods, nx)
     secondary = ("f/4" if state == "f/2" else "f/2") if other_band and any(
-        getattr(o, other_band) >= WAVE_SIGNIFICANCE for o in orders.values()) else ""
+        getattr(o, other_band) >= threshold for o in orders.values()) else ""
     return WaveClassification(
         state, detail, deciding if state != "none" else "", orders, band,
         float(BAND_CENTRES.get(band, line_eps if line_eps is not None else np.nan)),
         amplitude_field, main, amp["f/2"], amp["f/4"],
         wavelength(spectrum, band, width, line_eps),
-        spectrum.periods, spectrum.samples_per_period, secondary)
+        spectrum.periods, spectrum.samples_per_period, secondary, threshold,
+        static_threshold(spectrum.periods, nx))

@@ -1,19 +1,30 @@
-"""Validation of the wave classifier, amplitude, wavelength and onset fit (issue 10).
+"""Validation of the wave classifier, amplitude, wavelength and onset fit (issues 10, 17).
 
-    PYTHONPATH=. .venv/bin/python bench/waves_validation.py [--trials N] [--reuse-noise]
-        [run_dir ...]
+    PYTHONPATH=. .venv/bin/python bench/waves_validation.py [--trials N] [--cal-trials N]
+        [--reuse-noise] [run_dir ...] [--fields analysed_dir ...]
 
-1. False positives: the largest orders of noise-only fields (several noise models) over
-   many trials, at K = 28 and 108 periods, 40 samples per period, 40 bins.
-2. Planted patterns: f/2 and f/4 with noise, drifting, phase-slipping, an f/4 whose
+1. Calibration of the thresholds (analysis.waves.THRESHOLDS): the largest orders of the
+   frozen and AR(1) noise models over --cal-trials trials (2000) at the shortest run of
+   each band half-width (K = 28, 40, 60, 80, 100) on 40 and 80 bins.
+2. False positives: the largest orders of noise-only fields (every noise model) over
+   --trials trials (1000), at K = 28 and 108 periods, 40 samples per period, 40 and 80
+   bins, against the thresholds.
+3. f/2 and f/4 patterns of equal mean square: their band powers without noise and their
+   orders with it (issue 17, item 1); the amplitude pure noise leaves (item 3).
+4. Planted patterns: f/2 and f/4 with noise, drifting, phase-slipping, an f/4 whose
    switches follow landings at a phase that drifts through the period; noise; a static
    pattern. Expected state against found, amplitude and λ against planted.
-3. Onset fit on synthetic A(Γ) curves: coverage of the stated uncertainty.
-4. Real runs (given on the command line, or found under bench/out/waves and the
-   convergence runs): fields from every snapshot after TRANSIENT periods, classified,
-   one figure per run, and the surface quantile's effect on the amplitude.
+5. Onset fit on synthetic A(Γ) curves: coverage of the stated uncertainty.
+6. Runs analysed by analysis.pipeline (--fields: folders with fields.npz): the frozen
+   pile's surface noise (s at t = 0, the relaxed pile) and each run's state.
+7. Real runs (run folders on the command line, or found under bench/out/waves and the
+   convergence runs when --fields is not given): fields from every snapshot after
+   TRANSIENT periods, classified, one figure per run, and the surface quantile's effect
+   on the amplitude.
 
-Writes bench/results/waves_validation.{csv,json,md} and bench/results/waves_*.png.
+--reuse-noise takes parts 1 and 2 from bench/out/waves when they are there (the same
+seeds, trials and code). Writes bench/results/waves_validation.{csv,json,md} and
+bench/results/waves_*.png.
 """
 
 from __future__ import annotations
@@ -26,6 +37,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy.signal import lfilter
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -36,11 +48,16 @@ from analysis.readers import DumpError, iter_frames  # noqa: E402
 from analysis.wave_figures import onset_figure, run_figure  # noqa: E402
 from analysis.waves import (  # noqa: E402
     LOCK,
-    STATIC_SIGNIFICANCE,
-    WAVE_SIGNIFICANCE,
+    THRESHOLDS,
+    _band_masks,
+    band_weights,
     classify,
     field_order,
+    fold_weights,
     folded_spectrum,
+    pattern_amplitude,
+    static_threshold,
+    wave_threshold,
 )
 from bench.legacy_waves import wave_order  # noqa: E402
 from granwave.formats import SUMMARY  # noqa: E402
@@ -60,57 +77,110 @@ SURFACE_QUANTILE = 0.9
 # synthetic fields
 # ---------------------------------------------------------------------------------------
 
-def noise(model: str, k: int, rng: np.random.Generator) -> np.ndarray:
-    """Noise-only field [t, x] of ``k`` periods (unit scale)."""
+def noise(model: str, k: int, rng: np.random.Generator, nx: int = NX) -> np.ndarray:
+    """Noise-only field [t, x] of ``k`` periods (unit scale) on ``nx`` bins."""
     n = k * P
     if model == "white":
-        return rng.standard_normal((n, NX))
+        return rng.standard_normal((n, nx))
     if model == "frozen":  # fresh each period, constant within it (a pile in flight)
-        return np.repeat(rng.standard_normal((k, NX)), P, axis=0)
+        return np.repeat(rng.standard_normal((k, nx)), P, axis=0)
     if model in ("ar1", "slow"):  # AR(1), correlation time 1 or 10 periods
         a = np.exp(-1.0 / (P * (1 if model == "ar1" else 10)))
-        z = rng.standard_normal((n, NX)) * np.sqrt(1 - a * a)
-        out = np.empty_like(z)
-        out[0] = rng.standard_normal(NX)
-        for i in range(1, n):
-            out[i] = a * out[i - 1] + z[i]
-        return out
+        z = rng.standard_normal((n, nx)) * np.sqrt(1 - a * a)
+        z[0] = rng.standard_normal(nx)          # stationary from the first sample
+        return lfilter([1.0], [1.0, -a], z, axis=0)
     if model == "bursts":  # level modulated by the bounce: large just after each landing
         ph = (np.arange(n) % P) / P
-        return rng.standard_normal((n, NX)) * (0.2 + 3 * np.exp(-ph / 0.1))[:, None]
-    x = (np.arange(NX) + 0.5) * W / NX
+        return rng.standard_normal((n, nx)) * (0.2 + 3 * np.exp(-ph / 0.1))[:, None]
+    x = (np.arange(nx) + 0.5) * W / nx
     if model == "static+frozen":
-        return noise("frozen", k, rng) + 3.0 * np.cos(2 * np.pi * 3 * x / W)[None, :]
+        return noise("frozen", k, rng, nx) + 3.0 * np.cos(2 * np.pi * 3 * x / W)[None, :]
     if model == "harmonic+frozen":  # a T-periodic pattern (flips within each period)
         ph = (np.arange(n) % P) / P
-        return noise("frozen", k, rng) + 3.0 * np.outer(np.cos(2 * np.pi * ph),
-                                                        np.cos(2 * np.pi * 3 * x / W))
+        return noise("frozen", k, rng, nx) + 3.0 * np.outer(np.cos(2 * np.pi * ph),
+                                                            np.cos(2 * np.pi * 3 * x / W))
     raise ValueError(model)
 
 
 NOISE_MODELS = ("white", "frozen", "ar1", "bursts", "slow", "static+frozen", "harmonic+frozen")
 
 
+#: The calibration of the thresholds: the shortest and the longest run (K a multiple of
+#: 4) of every band half-width h = ⌊0.05 K⌋ = 1 … 5 (28–36, 40–56, 60–76, 80–96, 100;
+#: analysis.waves.CALIBRATED_PERIODS), both bin counts of the configs (40: the main box,
+#: 80: the phase profile's W = 32), the noise models whose largest orders set them.
+CAL_PERIODS = (28, 36, 40, 56, 60, 76, 80, 96, 100)
+CAL_BINS = (40, 80)
+CAL_MODELS = ("frozen", "ar1")
+FP_PERIODS = (28, 108)
+
+
+def _orders(model: str, k: int, nx: int, trials: int, rng: np.random.Generator) -> dict:
+    t = np.arange(k * P) / P
+    o = [field_order(folded_spectrum(noise(model, k, rng, nx), t)) for _ in range(trials)]
+    return {name: np.array([getattr(e, name) for e in o])
+            for name in ("line", "static", "half", "quarter", "state")}
+
+
+def _ceil_half(value: float) -> float:
+    return float(np.ceil(2.0 * value) / 2.0)
+
+
+def calibrate(trials: int, seed: int) -> tuple[list[dict], dict]:
+    """Largest orders of the calibration's noise models per (K, bins), and the thresholds
+    they give (analysis.waves.THRESHOLDS): 1.1 × the larger 0.999 quantile of CAL_MODELS'
+    line (static) orders, rounded up to 0.5, then made non-increasing in K and
+    non-decreasing in bins. Each (K, bins, model) has its own generator."""
+    rows, table = [], {}
+    for k in CAL_PERIODS:
+        for nx in CAL_BINS:
+            for i, model in enumerate(CAL_MODELS):
+                o = _orders(model, k, nx, trials, np.random.default_rng([seed, k, nx, i]))
+                rows.append({"periods": k, "bins": nx, "model": model, "trials": trials,
+                             "line_median": float(np.median(o["line"])),
+                             "line_q999": float(np.quantile(o["line"], 0.999)),
+                             "line_max": float(o["line"].max()),
+                             "half_max": float(o["half"].max()),
+                             "quarter_max": float(o["quarter"].max()),
+                             "static_q999": float(np.quantile(o["static"], 0.999)),
+                             "static_max": float(o["static"].max())})
+                print(rows[-1], flush=True)
+            mine = [r for r in rows if (r["periods"], r["bins"]) == (k, nx)]
+            table[(k, nx)] = [_ceil_half(1.1 * max(r[q] for r in mine))
+                              for q in ("line_q999", "static_q999")]
+    for nx in CAL_BINS:
+        for a, b in zip(CAL_PERIODS[-2::-1], CAL_PERIODS[:0:-1], strict=True):
+            table[(a, nx)] = [max(u, v) for u, v in zip(table[(a, nx)], table[(b, nx)],
+                                                         strict=True)]
+    for k in CAL_PERIODS:
+        table[(k, CAL_BINS[1])] = [max(u, v) for u, v in zip(
+            table[(k, CAL_BINS[1])], table[(k, CAL_BINS[0])], strict=True)]
+    return rows, {f"{k},{nx}": v for (k, nx), v in table.items()}
+
+
 def false_positives(trials: int, rng: np.random.Generator) -> list[dict]:
     rows = []
-    for k in (28, 108):
-        t = np.arange(k * P) / P
-        for model in NOISE_MODELS:
-            o = [field_order(folded_spectrum(noise(model, k, rng), t)) for _ in range(trials)]
-            wave = np.array([e.line for e in o])
-            static = np.array([e.static for e in o])
-            states = np.array([e.state for e in o])
-            rows.append({
-                "periods": k, "model": model, "trials": trials,
-                "wave_q999": float(np.quantile(wave, 0.999)), "wave_max": float(wave.max()),
-                "wave_fp": float((wave >= WAVE_SIGNIFICANCE).mean()),
-                "static_q999": float(np.quantile(static, 0.999)),
-                "static_max": float(static.max()),
-                "static_fp": float((static >= STATIC_SIGNIFICANCE).mean()),
-                "fp_f2_or_f4": float(np.isin(states, ("f/2", "f/4")).mean()),
-                "fp_other": float((states == "other").mean()),
-            })
-            print(rows[-1], flush=True)
+    for k in FP_PERIODS:
+        for nx in CAL_BINS:
+            wave_thr, static_thr = wave_threshold(k, nx), static_threshold(k, nx)
+            for model in NOISE_MODELS:
+                o = _orders(model, k, nx, trials, rng)
+                wave, static, states = o["line"], o["static"], o["state"]
+                rows.append({
+                    "periods": k, "bins": nx, "model": model, "trials": trials,
+                    "wave_threshold": wave_thr, "static_threshold": static_thr,
+                    "wave_q999": float(np.quantile(wave, 0.999)),
+                    "wave_max": float(wave.max()),
+                    "wave_fp": float((wave >= wave_thr).mean()),
+                    "half_max": float(o["half"].max()),
+                    "quarter_max": float(o["quarter"].max()),
+                    "static_q999": float(np.quantile(static, 0.999)),
+                    "static_max": float(static.max()),
+                    "static_fp": float((static >= static_thr).mean()),
+                    "fp_f2_or_f4": float(np.isin(states, ("f/2", "f/4")).mean()),
+                    "fp_other": float((states == "other").mean()),
+                })
+                print(rows[-1], flush=True)
     return rows
 
 
@@ -204,6 +274,66 @@ def onset_synthetic(rng: np.random.Generator, trials: int = 200) -> dict:
         out[str(gc_true)] = {"trials": trials, "within_1_err": float((z <= 1).mean()),
                              "within_2_err": float((z <= 2).mean())}
     return out
+
+
+def equal_mean_square(rng: np.random.Generator, seeds: int = 6) -> list[dict]:
+    """f/2 and f/4 patterns of equal mean square (a = 0.15 cm, √2 a) at n = 4 on the same
+    noise (frozen within each period, rms σ, plus white 0.6 σ): their orders, and the ratio
+    of the one-sided peak powers the old order used (the mirror bin left out)."""
+    rows = []
+    x = (np.arange(NX) + 0.5) * W / NX
+    shape = np.cos(2 * np.pi * 4 * x / W)[None, :]
+    for k in (28, 52, 108):
+        t = np.arange(k * P) / P
+        c = np.floor(t)
+        f2 = 0.15 * np.where(c % 2 == 0, 1.0, -1.0)[:, None] * shape
+        f4 = 0.15 * np.sqrt(2) * np.cos(np.pi * c / 2 + 0.4)[:, None] * shape
+        q2, q4 = folded_spectrum(f2, t).power[3], folded_spectrum(f4, t).power[3]
+        b = band_weights(k)
+        rows.append({"periods": k, "sigma": 0.0, "seeds": 1,
+                     "one_sided_peak_ratio": float(q4[k // 4] / q2[k // 2]),
+                     "band_power_ratio": float((b @ q4)[k // 4] / (b @ q2)[k // 2]),
+                     "order_f2": np.nan, "order_f4": np.nan, "order_ratio": np.nan})
+        for sigma in (0.05, 0.15, 0.3):
+            o2, o4 = [], []
+            for _ in range(seeds):
+                nz = sigma * noise("frozen", k, rng) + 0.6 * sigma * noise("white", k, rng)
+                o2.append(field_order(folded_spectrum(f2 + nz, t)).half)
+                o4.append(field_order(folded_spectrum(f4 + nz, t)).quarter)
+            rows.append({"periods": k, "sigma": sigma, "seeds": seeds,
+                         "one_sided_peak_ratio": np.nan, "band_power_ratio": np.nan,
+                         "order_f2": float(np.mean(o2)), "order_f4": float(np.mean(o4)),
+                         "order_ratio": float(np.mean(o4) / np.mean(o2))})
+    return rows
+
+
+def noise_amplitudes(rng: np.random.Generator, seeds: int = 20) -> list[dict]:
+    """Amplitude left by pure noise (rms 0.3 cm) in each band, against the expected one
+    of frozen noise, 0.41 √(c σ_ms) (tests/test_waves.py derives it)."""
+    rows = []
+    for k in FP_PERIODS:
+        t = np.arange(k * P) / P
+        _, bands, noise_bins = _band_masks(k)
+        w = fold_weights(k)
+        for nx in CAL_BINS:
+            for model in ("frozen", "white"):
+                amps = {b: [] for b in ("f/2", "f/4", "static")}
+                for _ in range(seeds):
+                    s = 0.3 * noise(model, k, rng, nx)
+                    for b in amps:
+                        amps[b].append(pattern_amplitude(s, t, b).amplitude)
+                for b, a in amps.items():
+                    c = 4.0 if b == "f/4" else 2.0
+                    e = w[bands[b]].sum() * 0.09 * (1 - 1 / nx) / k
+                    sig = e * np.sqrt(2 / ((nx - 1) * w[bands[b]].sum())
+                                      + 2 / ((nx - 1) * w[noise_bins].sum()))
+                    rows.append({"periods": k, "bins": nx, "model": model, "band": b,
+                                 "seeds": seeds, "mean": float(np.mean(a)),
+                                 "max": float(np.max(a)),
+                                 "expected_mean_frozen": float(0.41 * np.sqrt(c * sig)),
+                                 "bound_3sigma_frozen": float(np.sqrt(3 * c * sig)),
+                                 "unsubtracted": float(np.sqrt(c * e))})
+    return rows
 
 
 # ---------------------------------------------------------------------------------------
@@ -302,6 +432,56 @@ def real_runs(dirs: list[Path]) -> list[dict]:
     return rows
 
 
+def _npz(d: Path) -> tuple[dict[str, np.ndarray], np.ndarray, float, float]:
+    z = np.load(d / "fields.npz")
+    x = z["x"]
+    return ({n: z[n] for n in ("s", "Vx", "m", "h")}, z["t_over_T"],
+            float(z["steady_start_over_T"]), float(x.size * (x[1] - x[0])))
+
+
+def analysed_runs(dirs: list[Path]) -> list[dict]:
+    """Runs analysed by analysis.pipeline (a folder with its fields.npz): every field's
+    orders and the state, classified again from the steady snapshots."""
+    rows = []
+    for d in dirs:
+        fields, t, start, width = _npz(d)
+        steady = t >= start
+        c = classify({n: v[steady] for n, v in fields.items()}, t[steady], width,
+                     MIN_AMPLITUDE)
+        rows.append({
+            "kind": "analysed", "case": d.name, "periods": c.periods,
+            "bins": fields["s"].shape[1], "state": c.state, "detail": c.detail,
+            "deciding_field": c.deciding_field, "secondary": c.secondary,
+            "band": c.band, "amplitude": c.amplitude.amplitude,
+            "amplitude_half": c.amplitude_half.amplitude,
+            "amplitude_quarter": c.amplitude_quarter.amplitude, "n": c.wavelength.n,
+            "wave_threshold": wave_threshold(c.periods, fields["s"].shape[1]),
+            **{f"{f}_{o}": getattr(c.fields[f], o) for f in c.fields
+               for o in ("half", "quarter", "static", "line", "line_eps")},
+            **{f"{f}_state": c.fields[f].state for f in c.fields}})
+        print({k: rows[-1][k] for k in ("case", "state", "deciding_field", "amplitude")},
+              flush=True)
+    return rows
+
+
+def roughness(dirs: list[Path]) -> list[dict]:
+    """The frozen pile's own surface noise, as the static amplitude reads it: √2 × the rms
+    over x of s − its x-mean at t = 0 (the relaxed pile, before any vibration), the largest
+    single box mode's crest there, and the static-band amplitude over the steady part."""
+    rows = []
+    for d in dirs:
+        fields, t, start, _ = _npz(d)
+        s0 = fields["s"][0] - fields["s"][0].mean()
+        modes = 2 * np.abs(np.fft.rfft(s0)[1:]) / s0.size
+        steady = t >= start
+        rows.append({"case": d.name, "t0": float(t[0]), "relaxed_rms": float(s0.std()),
+                     "relaxed_amplitude": float(np.sqrt(2) * s0.std()),
+                     "relaxed_largest_mode": float(modes.max()),
+                     "steady_static_amplitude": pattern_amplitude(
+                         fields["s"][steady], t[steady], "static").amplitude})
+    return rows
+
+
 def default_dirs() -> list[Path]:
     """This script's runs and the convergence runs, finished or (≥ 40 periods) running."""
     from bench.convergence import OUT as conv
@@ -312,21 +492,57 @@ def default_dirs() -> list[Path]:
             or (d / "dump.part.gz").stat().st_size > 40e6]
 
 
-def markdown(fp: list[dict], planted_rows: list[dict], onset: dict, real: list[dict],
-             real_onset: dict) -> str:
+def _table(rows: list[dict], cols: list[str] | None = None) -> str:
+    frame = pd.DataFrame(rows)
+    return (frame[cols] if cols else frame).to_markdown(index=False, floatfmt=".3g")
+
+
+def markdown(cal: list[dict], proposed: dict, fp: list[dict], equal: list[dict],
+             amps: list[dict], planted_rows: list[dict], onset: dict, real: list[dict],
+             real_onset: dict, analysed: list[dict], rough: list[dict]) -> str:
+    table = [{"periods": k, "bins": b, "wave": v[0], "static": v[1],
+              "calibration_gives": proposed.get(f"{k},{b}")}
+             for (k, b), v in THRESHOLDS.items()]
     lines = ["# Wave classifier validation (bench/waves_validation.py)", "",
-             f"Thresholds: wave {WAVE_SIGNIFICANCE}, static {STATIC_SIGNIFICANCE}, "
-             f"lock ±{LOCK} cycles per period.", "", "## False positives on noise", "",
+             "Orders: 1 + a band's excess power (both mirror images of a line counted) over "
+             "the noise power of one band width; the noise level of wavenumber n the mean "
+             "power of its own noise bins, lines among them left out. "
+             f"Lock ±{LOCK} cycles per period.", "",
+             "## Thresholds (analysis.waves.THRESHOLDS)", "",
+             "1.1 × the larger 0.999 quantile of the calibration models' (frozen, ar1) "
+             "largest orders, rounded up to 0.5, non-increasing in K, non-decreasing in "
+             "bins; a run takes the chord between the calibrated K of its band half-width "
+             "h (the nearest below past them) and the calibrated bin count at or above its "
+             "own.", "", _table(table), "",
+             "### Calibration trials", "", _table(cal), "",
+             "## False positives on noise", "",
              "wave_*: the line order (the strongest band-wide line with ε ≥ 2·BAND, any n); "
-             "fp_*: fraction of trials classified f/2 or f/4, and other.", "",
-             pd.DataFrame(fp).to_markdown(index=False, floatfmt=".3g"), "",
+             "half/quarter_max: the f/2 and f/4 bands' largest orders; *_fp: fraction of "
+             "trials at or above the threshold; fp_f2_or_f4, fp_other: fraction classified "
+             "so.", "", _table(fp), "",
+             "## f/2 and f/4 of equal mean square", "",
+             "Without noise: the one-sided peak ratio (what the order used to see) and the "
+             "band powers with both mirror images; with noise: mean orders over seeds.", "",
+             _table(equal), "",
+             "## Amplitude left by pure noise (rms 0.3 cm)", "",
+             "expected_mean_frozen = 0.41 √(c σ_ms), bound_3sigma_frozen = √(3 c σ_ms) for "
+             "frozen noise; white noise adds the bias of picking the largest of the "
+             "period's phases; unsubtracted: the noise's own band amplitude √(c E).", "",
+             _table(amps), "",
              "## Planted patterns", ""]
     cols = ["case", "periods", "expected", "state", "deciding_field", "legacy_strobe_state",
             "amplitude", "amplitude_spread", "amplitude_planted", "n", "n_planted",
             "s_line", "s_line_eps", "Vx_line", "Vx_line_eps"]
-    lines += [pd.DataFrame(planted_rows)[cols].to_markdown(index=False, floatfmt=".3g"), "",
+    lines += [_table(planted_rows, cols), "",
               "## Onset fit on synthetic curves (coverage of Γ_c ± err)", "",
               "```", json.dumps(onset, indent=1), "```", ""]
+    if rough:
+        lines += ["## The frozen pile's surface noise (roughness floor)", "",
+                  "relaxed_*: s at t = 0 (the relaxed pile); steady_static_amplitude: the "
+                  "static band's amplitude over the steady part.", "", _table(rough), ""]
+    if analysed:
+        lines += ["## Analysed runs (fields.npz of analysis.pipeline, steady part)", "",
+                  _table(analysed), ""]
     if real:
         cols = ["Gamma", "seed", "complete", "periods", "state", "detail", "deciding_field", "band",
                 "secondary", "amplitude", "amplitude_spread", "amplitude_half",
@@ -337,35 +553,61 @@ def markdown(fp: list[dict], planted_rows: list[dict], onset: dict, real: list[d
                 "h_line", "h_line_eps", "h_state",
                 "legacy_strobe_h_state", "legacy_strobe_Vx_order_quarter"]
         lines += ["## Real runs (steady part: after the first "
-                  f"{TRANSIENT} periods)", "",
-                  pd.DataFrame(real)[cols].to_markdown(index=False, floatfmt=".3g"), "",
+                  f"{TRANSIENT} periods)", "", _table(real, cols), "",
                   "Surface quantile: amplitude and frame-to-frame rms of s", "",
-                  pd.DataFrame(real)[["Gamma", "seed"] + [c for c in real[0]
-                                                          if c.startswith(("s_q0", "s_q1"))]
-                                     ].to_markdown(index=False, floatfmt=".3g"), "",
+                  _table(real, ["Gamma", "seed"] + [c for c in real[0]
+                                                    if c.startswith(("s_q0", "s_q1"))]), "",
                   "Onset fits on the real runs", "", "```",
                   json.dumps(real_onset, indent=1), "```", ""]
     return "\n".join(lines)
 
 
+def _option(argv: list[str], name: str, default: int) -> int:
+    return int(argv[argv.index(name) + 1]) if name in argv else default
+
+
+def _cached(path: Path, reuse: bool, compute):
+    if reuse and path.exists():  # the same seed, trials and code
+        return json.loads(path.read_text())
+    out = compute()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps(out))
+    return out
+
+
 def main(argv: list[str]) -> None:
-    rng = np.random.default_rng(20261213)
+    """``--trials N`` (false positives, default 1000), ``--cal-trials N`` (calibration,
+    2000), ``--reuse-noise`` (both from bench/out/waves when there), ``--fields DIR ...``
+    (folders analysed by analysis.pipeline: roughness and states from their fields.npz),
+    else run folders (dumps) as before."""
     RESULTS.mkdir(parents=True, exist_ok=True)
-    trials = int(argv[argv.index("--trials") + 1]) if "--trials" in argv else 1000
-    dirs = [Path(a) for a in argv if not a.startswith("--") and not a.isdigit()]
-    if "--reuse-noise" not in argv:
-        rng = np.random.default_rng(20261213)
-    noise_cache = HERE / "out" / "waves" / f"false_positives_{trials}.json"
-    if "--reuse-noise" in argv and noise_cache.exists():  # the same seed, trials and code
-        fp = json.loads(noise_cache.read_text())
-    else:
-        fp = false_positives(trials, rng)
-        noise_cache.parent.mkdir(parents=True, exist_ok=True)
-        noise_cache.write_text(json.dumps(fp))
+    trials = _option(argv, "--trials", 1000)
+    cal_trials = _option(argv, "--cal-trials", 2000)
+    reuse = "--reuse-noise" in argv
+    fields_at = argv.index("--fields") + 1 if "--fields" in argv else len(argv)
+    analysed_dirs = [Path(a) for a in argv[fields_at:] if not a.startswith("--")]
+    dirs = [Path(a) for i, a in enumerate(argv[:fields_at]) if not a.startswith("--")
+            and not a.isdigit() and argv[i - 1] not in ("--trials", "--cal-trials")]
+    out = HERE / "out" / "waves"
+    # one generator per part, so that a reused part leaves the others as they were
+    cal = _cached(out / f"calibration_{cal_trials}.json", reuse,
+                  lambda: dict(zip(("rows", "proposed"), calibrate(cal_trials, 20261213),
+                                   strict=True)))
+    differ = {k: v for k, v in cal["proposed"].items()
+              if tuple(v) != THRESHOLDS[tuple(int(p) for p in k.split(","))]}
+    if differ:
+        print(f"THRESHOLDS differ from the calibration: {differ}", flush=True)
+    fp = _cached(out / f"false_positives_{trials}.json", reuse,
+                 lambda: false_positives(trials, np.random.default_rng(20261214)))
+    rng = np.random.default_rng(20261215)
+    equal = equal_mean_square(rng)
+    amps = noise_amplitudes(rng)
     planted_rows = planted_cases(rng)
     onset = onset_synthetic(rng)
     print(onset, flush=True)
-    real = real_runs(dirs or default_dirs())
+    analysed = analysed_runs(analysed_dirs)
+    rough = roughness(analysed_dirs)
+    real = real_runs(dirs or ([] if analysed_dirs else default_dirs()))
     real_onset = {}
     if real:
         tab = pd.DataFrame(real)
@@ -380,14 +622,18 @@ def main(argv: list[str]) -> None:
                 fit, real_onset[band] = None, str(err)
             onset_figure(g, amp, spr, fit, f"surface {band}-band amplitude, f = 10 Hz",
                          RESULTS / f"waves_onset_{band}.png")
-    pd.DataFrame(planted_rows + real).to_csv(RESULTS / "waves_validation.csv", index=False)
+    pd.DataFrame(planted_rows + real + analysed).to_csv(RESULTS / "waves_validation.csv",
+                                                        index=False)
     (RESULTS / "waves_validation.json").write_text(json.dumps({
-        "thresholds": {"wave": WAVE_SIGNIFICANCE, "static": STATIC_SIGNIFICANCE,
-                       "lock": LOCK},
-        "false_positives": fp, "planted": planted_rows, "onset_synthetic": onset,
-        "real": real, "real_onset": real_onset}, indent=1, default=float))
+        "thresholds": {f"{k},{b}": v for (k, b), v in THRESHOLDS.items()},
+        "lock": LOCK, "calibration": cal, "false_positives": fp,
+        "equal_mean_square": equal, "noise_amplitudes": amps,
+        "planted": planted_rows, "onset_synthetic": onset, "roughness": rough,
+        "analysed": analysed, "real": real, "real_onset": real_onset},
+        indent=1, default=float))
     (RESULTS / "waves_validation.md").write_text(
-        markdown(fp, planted_rows, onset, real, real_onset))
+        markdown(cal["rows"], cal["proposed"], fp, equal, amps, planted_rows, onset, real,
+                 real_onset, analysed, rough))
 
 
 if __name__ == "__main__":

@@ -18,11 +18,20 @@ from analysis.sweep_figures import fig_phase, shown_state
 from analysis.waves import (
     LOCK,
     MIN_PERIODS,
+    THRESHOLDS,
     WAVE_SIGNIFICANCE,
+    _band_masks,
+    _noise_level,
+    band_weights,
     classify,
     field_order,
+    fold_weights,
     folded_spectrum,
+    pattern_amplitude,
+    robust_mean,
+    static_threshold,
     strobe_cube,
+    wave_threshold,
 )
 from bench.legacy_waves import wave_order
 
@@ -193,14 +202,154 @@ def test_locked_wave_below_the_roughness_floor_is_still_a_wave():
     assert c.amplitude.amplitude < 0.05
 
 
-def test_noise_orders_stay_below_the_threshold_over_trials():
-    # the worst noise model of the validation: fresh each period, frozen within it
+@pytest.mark.parametrize("bins", [40, 80])
+def test_noise_orders_stay_below_the_threshold_over_trials(bins):
+    # a noise model of the calibration: fresh each period, frozen within it, on the main
+    # box's 40 bins and the phase profile's 80 (the threshold is calibrated for each)
     rng = np.random.default_rng(11)
     t = np.arange(MIN_PERIODS * P) / P
     orders = [field_order(folded_spectrum(
-        np.repeat(rng.standard_normal((MIN_PERIODS, NX)), P, axis=0), t)).line
+        np.repeat(rng.standard_normal((MIN_PERIODS, bins)), P, axis=0), t)).line
         for _ in range(100)]
-    assert 1.0 < np.median(orders) and max(orders) < WAVE_SIGNIFICANCE
+    assert 1.0 < np.median(orders) and max(orders) < wave_threshold(MIN_PERIODS, bins)
+
+
+def test_thresholds_fall_with_the_periods_and_rise_with_the_bins():
+    """The order of noise is not independent of the run: its largest value over a run
+    falls as K widens the bands (h = ⌊0.05 K⌋ bins either side) and lengthens each row's
+    noise estimate, and rises with the number of wavenumbers searched (bins/2), so the
+    thresholds are calibrated per (K, bins): linear in K between the calibrated K of the
+    same h, each bin count taking the calibrated one at or above it."""
+    for thr in (wave_threshold, static_threshold):
+        for bins in (8, 40, 60, 80, 160):
+            ks = [thr(k, bins) for k in range(20, 404, 4)]
+            assert ks == sorted(ks, reverse=True)
+        for k in (28, 40, 52, 108):
+            row = [thr(k, b) for b in (8, 40, 41, 80, 81, 160)]
+            assert row == sorted(row) and row[-1] > row[3]
+    for (k, bins), (wave, static) in THRESHOLDS.items():
+        assert (wave_threshold(k, bins), static_threshold(k, bins)) == (wave, static)
+        assert wave_threshold(k + 2, bins) <= wave and wave_threshold(k, bins - 1) <= wave
+    assert wave_threshold(MIN_PERIODS, NX) == WAVE_SIGNIFICANCE
+    # between two calibrated K of one h: on the chord; past them: the one below
+    mid = 0.5 * (THRESHOLDS[(40, 40)][0] + THRESHOLDS[(56, 40)][0])
+    assert wave_threshold(48, 40) == pytest.approx(mid)
+    assert wave_threshold(39, 40) == THRESHOLDS[(36, 40)][0]
+    assert wave_threshold(400, 40) == THRESHOLDS[(100, 40)][0]
+
+
+# ---- one order for every band (issue 17, item 1) ----------------------------------------
+
+def _equal_ms(periods, sigma, seed):
+    """s fields [t, x] of an f/2 pattern a (−1)^k cos(2π 4x/W) and an f/4 pattern
+    √2 a cos(πk/2 + 0.4) cos(2π 4x/W) of equal mean square (a = 0.15 cm), on the same noise
+    (frozen within each period, rms sigma, plus white 0.6 sigma)."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(periods * P) / P
+    x = (np.arange(NX) + 0.5) * W / NX
+    k = np.floor(t)
+    shape = np.cos(2 * np.pi * 4 * x / W)[None, :]
+    noise = sigma * np.repeat(rng.standard_normal((periods, NX)), P, axis=0) \
+        + 0.6 * sigma * rng.standard_normal((t.size, NX))
+    f2 = 0.15 * np.where(k % 2 == 0, 1.0, -1.0)[:, None] * shape + noise
+    f4 = 0.15 * np.sqrt(2) * np.cos(np.pi * k / 2 + 0.4)[:, None] * shape + noise
+    return f2, f4, t
+
+
+@pytest.mark.parametrize("periods", [28, 108])
+def test_f2_and_f4_patterns_of_equal_mean_square_have_equal_orders(periods):
+    """The one-sided spectrum keeps an interior line (ε = 1/4) in one bin of its two (+ε
+    and its mirror −ε) and the Nyquist line (ε = 1/2) whole: counted one-sided, an f/4
+    pattern holds half the power of an f/2 one of the same mean square, and scored half
+    its order (0.50 without noise, 1/1.9 with). Both mirror images counted (band_weights),
+    the band powers agree without noise and the orders with it."""
+    f2, f4, t = _equal_ms(periods, 0.0, 0)
+    b = band_weights(periods)
+    p2 = (folded_spectrum(f2, t).power @ b.T)[3, periods // 2]     # n = 4, ε = 1/2
+    p4 = (folded_spectrum(f4, t).power @ b.T)[3, periods // 4]     # n = 4, ε = 1/4
+    assert p4 / p2 == pytest.approx(1.0, rel=0.1)
+    one_sided = folded_spectrum(f4, t).power[3, periods // 4 - 1: periods // 4 + 2].sum() \
+        / folded_spectrum(f2, t).power[3, [periods // 2 - 1, periods // 2, periods // 2 - 1]].sum()
+    assert one_sided == pytest.approx(0.5, rel=0.05)               # the old bias
+    for sigma in (0.05, 0.15):                                      # orders ~600 and ~70
+        half, quarter = [], []
+        for seed in range(6):
+            f2, f4, t = _equal_ms(periods, sigma, seed)
+            o2, o4 = field_order(folded_spectrum(f2, t)), field_order(folded_spectrum(f4, t))
+            assert (o2.state, o4.state) == ("f/2", "f/4")
+            half.append(o2.half)
+            quarter.append(o4.quarter)
+        assert np.mean(quarter) == pytest.approx(np.mean(half), rel=0.1)
+
+
+def test_stronger_f4_beside_a_weaker_f2_decides_f4_with_f2_secondary():
+    # an f/4 pattern of 1.5 times the mean square of an f/2 one in the same mode: with the
+    # f/4 line scored at half its power (0.75 of the f/2 order) it would lose to the f/2
+    fields, t = _fields(_f2, 108)
+    x = (np.arange(NX) + 0.5) * W / NX
+    g = np.sqrt(2 * 1.5) * 0.15 * np.cos(np.pi * np.floor(t) / 2 + 0.4)
+    fields = {"s": fields["s"] + g[:, None] * np.cos(2 * np.pi * 4 * x / W)[None, :]}
+    c = classify(fields, t, W, 0.05)
+    assert (c.state, c.secondary) == ("f/4", "f/2")
+    assert c.fields["s"].quarter / c.fields["s"].half == pytest.approx(1.5, rel=0.1)
+
+
+# ---- the noise level is the mean noise power (issue 17, item 3) --------------------------
+
+def test_noise_level_is_the_mean_of_the_noise_bins_not_their_median():
+    rng = np.random.default_rng(5)
+    noise_bins = np.ones(60, bool)
+    noise_bins[25:36] = False
+    power = rng.exponential(2.0, (400, 60))           # one complex value per bin: mean 2
+    assert np.median(power[:, noise_bins]) == pytest.approx(2.0 * np.log(2), rel=0.03)
+    assert robust_mean(power, noise_bins) == pytest.approx(2.0, rel=0.03)
+    line = power.copy()
+    line[7, 10:13] = [500.0, 2000.0, 500.0]           # a strong line among the noise bins
+    assert robust_mean(line, noise_bins) == pytest.approx(robust_mean(power, noise_bins),
+                                                          rel=0.01)
+
+
+def test_noise_level_follows_a_level_that_falls_steeply_with_n():
+    # the real fields' noise falls 5–20 times from n = 1 to 4: a level halving per n, of
+    # which a mean over n − 2 … n + 2 would be 1.55 times too high inside the range and
+    # the median over them (the old level) 0.25 at n = 1. Each row's own level is unbiased
+    # (mean over 30 draws of noise bins of 4 degrees of freedom, one of 18 % scatter each)
+    rng = np.random.default_rng(6)
+    periods, bins = 108, 40
+    _, _, noise_bins = _band_masks(periods)
+    truth = 1e3 * 0.5 ** np.arange(1, bins // 2 + 1)
+    truth[-1] *= 0.5                                  # n = bins/2: one coefficient, not ±n
+    ratio = np.mean([_noise_level(truth[:, None] * rng.gamma(
+        2.0, 0.5, (bins // 2, periods // 2 + 1)), noise_bins, bins) / truth
+        for _ in range(30)], axis=0)
+    np.testing.assert_allclose(ratio, 1.0, rtol=0.08)
+    assert np.mean(truth[:5]) / truth[2] == pytest.approx(1.55, rel=0.01)
+
+
+@pytest.mark.parametrize("periods", [28, 108])
+def test_pure_noise_leaves_an_amplitude_near_zero(periods):
+    """Noise alone (rms 0.3 cm, fresh each period, frozen within it): subtracting the
+    noise's expected in-band mean square E leaves its fluctuation. Over the band's
+    dof = (n_x − 1) Σ_band w_j degrees of freedom (the noise level's own, from the noise
+    bins, added) the band's mean square scatters by σ = E √(2/dof_band + 2/dof_noise); the
+    amplitude √(c · max(δ, 0)) of a fluctuation δ (c = 2 × (peak/rms)²: 2 for f/2 and
+    static, 4 for f/4) has the mean 0.41 √(c σ) and lies below √(3 c σ) at 3 σ. The median
+    as the noise level left 0.07 cm (f/2) and 0.12–0.135 cm (f/4): far above both."""
+    t = np.arange(periods * P) / P
+    eps, bands, noise_bins = _band_masks(periods)
+    w = fold_weights(periods)
+    var = 0.3**2 * (1 - 1 / NX)                       # the x-mean removed
+    for band, c in (("f/2", 2.0), ("f/4", 4.0), ("static", 2.0)):
+        e = w[bands[band]].sum() * var / periods
+        sigma = e * np.sqrt(2 / ((NX - 1) * w[bands[band]].sum())
+                            + 2 / ((NX - 1) * w[noise_bins].sum()))
+        amps = []
+        for seed in range(8):
+            rng = np.random.default_rng(100 + seed)
+            s = 0.3 * np.repeat(rng.standard_normal((periods, NX)), P, axis=0)
+            amps.append(pattern_amplitude(s, t, band).amplitude)
+        assert np.mean(amps) < np.sqrt(c * sigma), (band, amps)     # 2.4 × the mean
+        assert max(amps) < np.sqrt(3 * c * sigma), (band, amps)
 
 
 def test_strobe_cube_needs_uniform_snapshots_and_enough_periods():
@@ -269,7 +418,7 @@ def test_f4_onset_ignores_the_f2_runs_whose_pattern_leaks_into_the_f4_band():
     assert (fit["state_from"], fit["state_below"], fit["state_gamma"]) == (5.0, 4.5, 4.75)
     # were the f/2 runs counted, the leak would pull the onset down into their region
     table["wave_state"] = np.where(state == "none", "none", "f/4")
-    assert onsets(table).set_index("band").loc["f/4", "gamma_c"] < 4.0
+    assert onsets(table).set_index("band").loc["f/4", "fit_gamma_c"] < 4.0
     table["wave_state"] = "none"
     assert "no run in the f/4 state" in onsets(table).set_index("band").loc["f/4", "reason"]
     # f/4 only at the top, the band's amplitude growing from far below: no onset claimed
@@ -305,20 +454,6 @@ def test_slowly_growing_frozen_pattern_does_not_leak_into_the_wave_bands():
     c = classify(fields, t, W, 0.05)
     assert (c.state, c.detail) == ("other", "static")
     assert c.fields["s"].quarter < 5.0 and c.fields["s"].half < 5.0
-
-
-def test_noise_in_the_band_is_subtracted_from_the_amplitude():
-    t = np.arange(108 * P) / P
-    amps = []
-    for seed in range(3):
-        rng = np.random.default_rng(seed)
-        frozen = 0.3 * np.repeat(rng.standard_normal((108, NX)), P, axis=0)
-        c = classify({"s": frozen}, t, W, 0.05)
-        assert c.state == "none"
-        amps.append(c.amplitude_half.amplitude)
-    # the noise's own f/2-band amplitude is about √2 · 0.3 · √(0.1 / 0.5) ≈ 0.19 cm: left
-    # in, it would pass for a pattern; subtracted, what remains is its fluctuation
-    assert np.mean(amps) < 0.11
 
 
 def test_f2_and_f4_together_name_the_weaker_as_secondary():
