@@ -370,11 +370,14 @@ properties:
       wave_min_amplitude:
         description: >
           Smallest crest amplitude (cm) of a static or unlocked surface pattern
-          (analysis.waves.classify) called "other", not "none": half a mean radius. A
-          locked f/2 or f/4 line is a wave at any amplitude.
+          (analysis.waves.classify) called "other", not "none": above the frozen pile's
+          own roughness, measured 0.132 cm on the relaxed default pile (√2 × its 0.093 cm
+          rms surface; Γ = 1.5 and 4.5 read 0.084 and 0.068 cm), with the estimate's ≈ 11 %
+          scatter (bench/results/waves_validation.md). A locked f/2 or f/4 line is a wave
+          at any amplitude.
         type: number
         minimum: 0
-        default: 0.05
+        default: 0.15
       surface_quantile:
         description: >
           The surface s(x) of a bin is the height below which this fraction of the bin's
