@@ -1,0 +1,55 @@
+"""Analyse a finished profile's runs again with this tree's code and compare every output.
+
+Usage::
+
+    .venv/bin/python bench/reanalyse_profile.py RESULTS OUT
+
+RESULTS is a profile's ``results/`` folder (with its ``config.yaml`` beside it), OUT a
+fresh folder. Each run is analysed into OUT with the config's ``analysis`` section, the
+sweep tables are rebuilt in the Snakefile's order, and each per-run file and table is
+compared byte for byte with the profile's own. This is how a change that must not move a
+number (a restructuring) is shown not to (issue 16: 20 runs, 140 files, 5 tables
+identical).
+"""
+
+from __future__ import annotations
+
+import filecmp
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from analysis import pipeline  # noqa: E402
+from analysis.sweep import aggregate  # noqa: E402
+from granwave.config import layered_config, load_config  # noqa: E402
+from granwave.plan import points  # noqa: E402
+from granwave.runs import run_dir  # noqa: E402
+
+TABLES = ("aggregate.csv", "correlations.csv", "ensemble.csv", "onset.csv", "dispersion.csv")
+
+
+def main(before: Path, after: Path) -> int:
+    cfg = load_config(layered_config([before.parent / "config.yaml"], {}))
+    observables, same, differ = [], 0, []
+    for pt in points(cfg):  # the order of the aggregate rule's inputs
+        run = run_dir(before, pt.system, pt.seed, pt.key)
+        out = run_dir(after, pt.system, pt.seed, pt.key)
+        pipeline.analyse_run(run, cfg["analysis"], out_dir=out)
+        observables.append(out / "observables.json")
+        for name in pipeline.RUN_OUTPUTS:
+            if (run / name).exists() and filecmp.cmp(run / name, out / name, shallow=False):
+                same += 1
+            else:
+                differ.append(str(out / name))
+    aggregate(observables, *[after / t for t in TABLES])
+    for t in TABLES:
+        same_table = filecmp.cmp(before / t, after / t, shallow=False)
+        print(f"{t}: {'identical' if same_table else 'DIFFERENT'}")
+    print(f"{len(observables)} runs: {same} per-run files identical, {len(differ)} not: "
+          f"{differ[:5]}")
+    return 0 if not differ else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(Path(sys.argv[1]), Path(sys.argv[2])))
