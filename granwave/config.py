@@ -23,7 +23,7 @@ from granwave import checks
 from granwave.figure_choices import resolve_figures
 from granwave.scene import FRONT_PATH, shortest_contact, timestep_for_accuracy
 from granwave.schema import schema
-from granwave.yamlio import YamlError, load_yaml, read_config_file
+from granwave.yamlio import DuplicateKeyError, YamlError, load_yaml, read_config_file
 
 
 class ConfigError(ValueError):
@@ -96,9 +96,9 @@ def yaml_value(text: str) -> Any:
     """
     try:
         return load_yaml(text)
-    except YamlError as err:
-        if "is given again" in str(err):
-            raise ConfigError([str(err)]) from None
+    except DuplicateKeyError as err:
+        raise ConfigError([str(err)]) from None
+    except YamlError:
         return text
 
 

@@ -23,7 +23,11 @@ class YamlError(ValueError):
 
 
 class DuplicateKey(yaml.YAMLError):
-    """A mapping that gives one key twice."""
+    """A mapping that gives one key twice (raised inside the loader)."""
+
+
+class DuplicateKeyError(YamlError):
+    """A config file or value that gives one key twice; the message names both lines."""
 
 
 class Yaml12Loader(yaml.SafeLoader):
@@ -83,12 +87,13 @@ def load_yaml(text: str, name: str = "<text>") -> Any:
     Raises
     ------
     YamlError
-        On a YAML syntax error or a duplicate key, naming ``name`` and the line.
+        On a YAML syntax error (:class:`DuplicateKeyError` for a duplicate key), naming
+        ``name`` and the line.
     """
     try:
         return yaml.load(text, Loader=Yaml12Loader)  # noqa: S506 (a SafeLoader subclass)
     except DuplicateKey as err:
-        raise YamlError(f"{name}, {err}") from None
+        raise DuplicateKeyError(f"{name}, {err}") from None
     except yaml.YAMLError as err:
         where = getattr(err, "problem_mark", None)
         line = f", line {where.line + 1}" if where is not None else ""
@@ -138,9 +143,10 @@ def duplicate_overrides(entries: list[str]) -> list[str]:
         seen[key] = entry
         try:
             load_yaml(value, f"--config {key}")
-        except YamlError as err:
-            if "is given again" in str(err):
-                problems.append(str(err))
+        except DuplicateKeyError as err:
+            problems.append(str(err))
+        except YamlError:
+            pass  # not YAML: Snakemake and the config's checks take it as text
     return problems
 
 
