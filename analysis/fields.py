@@ -13,14 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from granwave.scene import bin_edges  # the one bin count (config checks and fields)
+
 #: The eight fields of the correlation analysis, in the order of docs/model.md.
 FIELD_NAMES = ("Vx", "Vy", "m", "h", "dVx", "dVy", "dm", "dh")
-
-
-def bin_edges(width: float, bin_width: float) -> tuple[int, float]:
-    """(number of bins, exact bin width): the nearest whole number of bins across W."""
-    n = max(1, int(round(width / bin_width)))
-    return n, width / n
 
 
 def periodic_derivative(values: np.ndarray, dx: float) -> np.ndarray:

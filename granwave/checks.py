@@ -11,6 +11,8 @@ from __future__ import annotations
 import math
 from typing import Any
 
+from scipy.special import erfinv
+
 from granwave import physics
 from granwave.engines import ENGINES, engine
 from granwave.figure_choices import FIGURE_GAMMAS
@@ -18,6 +20,7 @@ from granwave.runs import INDEPENDENT, point_key
 from granwave.scene import (
     IMPACT_SPEED_FACTOR,
     analysis_memory_mb,
+    analysis_shape,
     free_fall_time,
     insert_height,
     max_gamma_for_overlap,
@@ -25,7 +28,9 @@ from granwave.scene import (
     mean_disk_mass,
     plate_contact,
     radius_bounds,
+    run_steps,
     shortest_contact,
+    steps_per_period,
 )
 from granwave.schema import default
 
@@ -237,23 +242,23 @@ def _period_problems(cfg: dict[str, Any]) -> list[str]:
         if too_fast:
             problems.append(
                 f"config key 'systems.{name}.f' = {sysc['f']!r}: {too_fast!r} Hz give periods "
-                f"of {1.0 / max(too_fast):.3g} s ({round(1.0 / (max(too_fast) * dt))} steps), "
+                f"of {1.0 / max(too_fast):.3g} s ({steps_per_period(max(too_fast), dt)} steps), "
                 f"shorter than {MIN_CONTACTS_PER_PERIOD} mean disk–plate contacts "
                 f"({MIN_CONTACTS_PER_PERIOD} x {contact:.3g} s): the plate would move during "
                 f"an impact; use f <= {1.0 / need:.4g} Hz"
             )
     uneven = sorted({f for sysc in cfg["systems"].values() for f in sysc["f"]
-                     if round(1.0 / (f * dt)) % vib["dumps_per_period"]})
+                     if steps_per_period(f, dt) % vib["dumps_per_period"]})
     if uneven:
         problems.append(
             f"config key 'vibrate.dumps_per_period' = {vib['dumps_per_period']!r} does not "
             f"divide the steps of a period at f = {uneven!r} Hz (timestep {dt:g} s: "
-            f"{[round(1.0 / (f * dt)) for f in uneven]} steps): the snapshots would drift "
+            f"{[steps_per_period(f, dt) for f in uneven]} steps): the snapshots would drift "
             "through the period, and the wave analysis folds them onto one; choose an f "
             "whose period is a multiple of dumps_per_period steps"
         )
     f_max = max(f for sysc in cfg["systems"].values() for f in sysc["f"])
-    steps = round(1.0 / (f_max * dt))
+    steps = steps_per_period(f_max, dt)
     if vib["dumps_per_period"] > steps:
         problems.append(
             f"config key 'vibrate.dumps_per_period' = {vib['dumps_per_period']!r} exceeds the "
@@ -268,8 +273,8 @@ def _period_problems(cfg: dict[str, Any]) -> list[str]:
             " s"
         )
     for f in sorted({f for sysc in cfg["systems"].values() for f in sysc["f"]}):
-        spp = round(1.0 / (f * dt))
-        steps, every = round(vib["periods"] * spp), max(1, spp // vib["dumps_per_period"])
+        spp = steps_per_period(f, dt)
+        steps, every = run_steps(vib["periods"], f, dt), max(1, spp // vib["dumps_per_period"])
         if steps < every:
             problems.append(
                 f"config key 'vibrate.periods' = {vib['periods']!r} runs {steps} steps at "
@@ -316,7 +321,7 @@ def _limit_problems(cfg: dict[str, Any]) -> list[str]:
             problems.append(f"config key 'relax.{key}' = {cfg['relax'][key]!r} exceeds the "
                             f"engine's largest step count {MAX_RUN_STEPS} (2^31 - 1)")
     for f in sorted({f for sysc in cfg["systems"].values() for f in sysc["f"]}):
-        steps = round(cfg["vibrate"]["periods"] * round(1.0 / (f * cfg["timestep"])))
+        steps = run_steps(cfg["vibrate"]["periods"], f, cfg["timestep"])
         if steps > MAX_RUN_STEPS:
             problems.append(
                 f"config key 'vibrate.periods' = {cfg['vibrate']['periods']!r} runs {steps} "
@@ -326,7 +331,7 @@ def _limit_problems(cfg: dict[str, Any]) -> list[str]:
     p = cfg["particles"]
     accept = math.erf(p["radius_cut_sigma"] / math.sqrt(2.0))
     if p["radius_std"] > 0 and accept < MIN_RADIUS_ACCEPTANCE:
-        cut = math.sqrt(2.0) * _erfinv(MIN_RADIUS_ACCEPTANCE)
+        cut = math.sqrt(2.0) * float(erfinv(MIN_RADIUS_ACCEPTANCE))
         problems.append(
             f"config key 'particles.radius_cut_sigma' = {p['radius_cut_sigma']!r} keeps "
             f"{accept:.3g} of the Gaussian's draws (erf(cut/√2)): the packing would redraw "
@@ -346,8 +351,8 @@ def _limit_problems(cfg: dict[str, Any]) -> list[str]:
         fields, buffers = analysis_memory_mb(cfg, name)
         if fields + buffers <= limit:
             continue
-        frames = cfg["vibrate"]["periods"] * cfg["vibrate"]["dumps_per_period"] + 1
-        cause = (f"{math.floor(sysc['W'] / width)} bins of analysis.bin_width = {width!r} "
+        frames, bins, _ = analysis_shape(cfg, name)
+        cause = (f"{bins} bins of analysis.bin_width = {width!r} "
                  f"across systems.{name}.W = {sysc['W']!r} x {frames:g} snapshots of 4 fields"
                  if fields >= buffers else
                  f"c(t) buffers of analysis.autocorrelation_periods = "
@@ -358,15 +363,6 @@ def _limit_problems(cfg: dict[str, Any]) -> list[str]:
             f"({cause}), more than resources.mem_mb = {limit}; change those keys (or fewer "
             "vibrate.periods or dumps_per_period), or raise resources.mem_mb")
     return problems
-
-
-def _erfinv(y: float) -> float:
-    """Inverse of math.erf on (0, 1), by bisection (only the bound of a message)."""
-    lo, hi = 0.0, 10.0
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if math.erf(mid) < y else (lo, mid)
-    return 0.5 * (lo + hi)
 
 
 def _relax_problems(cfg: dict[str, Any]) -> list[str]:

@@ -9,7 +9,13 @@ from typing import Any
 
 from granwave import physics
 from granwave.runs import INDEPENDENT, point_key
-from granwave.scene import engine_frame, insert_height, radius_bounds
+from granwave.scene import (
+    engine_frame,
+    insert_height,
+    radius_bounds,
+    run_steps,
+    steps_per_period,
+)
 
 
 @dataclass(frozen=True)
@@ -99,7 +105,7 @@ def vibrate_params(cfg: dict[str, Any], point: Point) -> dict[str, Any]:
     """Everything that determines one vibrated run, including the derived plate motion."""
     params = relax_params(cfg, point.system, point.seed)
     amplitude = physics.plate_amplitude(point.gamma, point.f, params["gravity"])
-    steps_per_period = round(1.0 / (point.f * params["timestep"]))
+    spp = steps_per_period(point.f, params["timestep"])
     vib = cfg["vibrate"]
     params.update(
         {
@@ -110,11 +116,11 @@ def vibrate_params(cfg: dict[str, Any], point: Point) -> dict[str, Any]:
             "amplitude": amplitude,
             "peak_plate_speed": physics.peak_plate_speed(amplitude, point.f),
             "phase_convention": physics.PLATE_PHASE_CONVENTION,
-            "steps_per_period": steps_per_period,
-            "steps": round(vib["periods"] * steps_per_period),
+            "steps_per_period": spp,
+            "steps": run_steps(vib["periods"], point.f, params["timestep"]),
             "series_every": max(1, round(vib["series_interval"] / params["timestep"])),
-            "dump_every": max(1, steps_per_period // vib["dumps_per_period"]),
-            "checkpoint_every": round(vib["checkpoint_periods"] * steps_per_period),
+            "dump_every": max(1, spp // vib["dumps_per_period"]),
+            "checkpoint_every": round(vib["checkpoint_periods"] * spp),
             "vibrate": dict(vib),
         }
     )
@@ -140,7 +146,7 @@ def pile_priorities(cfg: dict[str, Any], pts: list[Point]
                     ) -> tuple[dict[Point, int], dict[tuple[str, int], int]]:
     """(each point's :func:`job_priority`, each (system, seed) pile's: one more than its
     longest point, so that a pile is made before any point runs). One pass over ``pts``."""
-    steps = {f: round(cfg["vibrate"]["periods"] * round(1.0 / (f * cfg["timestep"])))
+    steps = {f: run_steps(cfg["vibrate"]["periods"], f, cfg["timestep"])
              for f in {pt.f for pt in pts}}
     point = {pt: job_priority(cfg, pt.system, steps[pt.f]) for pt in pts}
     pile: dict[tuple[str, int], int] = {}

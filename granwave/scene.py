@@ -32,6 +32,16 @@ IMPACT_SPEED_FACTOR = 2.0
 FIELD_COPIES = 5
 
 
+def steps_per_period(f: float, timestep: float) -> int:
+    """Timesteps in one vibration period 1/f (Hz, s): the step grid every run is cut to."""
+    return round(1.0 / (f * timestep))
+
+
+def run_steps(periods: float, f: float, timestep: float) -> int:
+    """Timesteps of a vibrated run of ``periods`` periods at ``f`` (Hz)."""
+    return round(periods * steps_per_period(f, timestep))
+
+
 def mean_disk_area(particles: dict[str, Any]) -> float:
     """<π a²> (cm²) of the untruncated Gaussian: π (mean² + std²); truncation changes it <1%."""
     return math.pi * (particles["radius_mean"] ** 2 + particles["radius_std"] ** 2)
@@ -123,16 +133,28 @@ def max_gamma_for_overlap(cfg: dict[str, Any], f: float) -> float:
     return v_max / IMPACT_SPEED_FACTOR * 2.0 * math.pi * f / cfg["gravity"]
 
 
+def bin_edges(width: float, bin_width: float) -> tuple[int, float]:
+    """(number of bins, exact bin width): the nearest whole number of bins across W."""
+    n = max(1, int(round(width / bin_width)))
+    return n, width / n
+
+
+def analysis_shape(cfg: dict[str, Any], system: str) -> tuple[int, int, int]:
+    """(snapshots, x bins, c(t) lags in snapshots) of analysing one run of ``system``."""
+    vib, opts = cfg["vibrate"], cfg["analysis"]
+    frames = round(vib["periods"] * vib["dumps_per_period"]) + 1
+    bins, _ = bin_edges(cfg["systems"][system]["W"], opts["bin_width"])
+    lag = round(opts["autocorrelation_periods"] * vib["dumps_per_period"]) + 1
+    return frames, bins, lag
+
+
 def analysis_memory_mb(cfg: dict[str, Any], system: str) -> tuple[float, float]:
     """Estimated peak memory (MB) of analysing one run of ``system``: (its binned fields
     over every snapshot, the c(t) buffers of ``analysis.autocorrelation_periods``, which
     hold that many periods of every disk's v_x, twice, and a row per snapshot)."""
-    sysc, vib, opts = cfg["systems"][system], cfg["vibrate"], cfg["analysis"]
-    frames = vib["periods"] * vib["dumps_per_period"] + 1
-    bins = max(1, math.floor(sysc["W"] / opts["bin_width"]))
-    lag = opts["autocorrelation_periods"] * vib["dumps_per_period"] + 1
+    frames, bins, lag = analysis_shape(cfg, system)
     fields = 8.0 * FIELD_COPIES * 4 * frames * bins / 1e6
-    return fields, 8.0 * 2 * lag * (2 * sysc["N"] + frames) / 1e6
+    return fields, 8.0 * 2 * lag * (2 * cfg["systems"][system]["N"] + frames) / 1e6
 
 
 def max_speed(params: dict[str, Any]) -> float:
