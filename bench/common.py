@@ -14,6 +14,7 @@ import pandas as pd
 
 from decks import stages
 from granwave.config import load_config
+from granwave.formats import PACK_DATA, PACK_META, RELAX_DIR, RELAX_RESTART
 from granwave.plan import Point, relax_params, vibrate_params
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -43,12 +44,12 @@ def scene_config(system: dict[str, Any], **top: Any) -> dict[str, Any]:
 
 def relaxed_pile(cfg: dict[str, Any], workdir: Path) -> Path:
     """Pack and relax the ``bench`` system (reused if already there); the restart path."""
-    restart = workdir / "relax" / "relax.restart"
+    restart = workdir / RELAX_DIR / RELAX_RESTART
     if not restart.exists():
         workdir.mkdir(parents=True, exist_ok=True)
         params = relax_params(cfg, "bench", 1)
-        stages.pack(params, workdir / "pack.data", workdir / "pack.json")
-        stages.relax(params, workdir / "pack.data", workdir / "relax")
+        stages.pack(params, workdir / PACK_DATA, workdir / PACK_META)
+        stages.relax(params, workdir / PACK_DATA, workdir / RELAX_DIR)
     return restart
 
 

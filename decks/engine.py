@@ -51,12 +51,14 @@ class EngineRun:
         return self.steps / self.loop_s if self.loop_s > 0 else float("nan")
 
 
-def _tool(name: str) -> str:
-    """An executable from this interpreter's environment (the venv of the lammps wheel)."""
+def _tool(name: str, install: str = "") -> str:
+    """An executable from this interpreter's environment (the venv of the lammps wheel),
+    else on PATH; ``install`` says how to get it when it is missing."""
     local = Path(sys.executable).parent / name
     found = str(local) if local.exists() else shutil.which(name)
     if not found:
-        raise EngineError(f"'{name}' not found beside {sys.executable} or on PATH")
+        hint = f" ({install})" if install else ""
+        raise EngineError(f"'{name}' not found beside {sys.executable} or on PATH{hint}")
     return found
 
 
@@ -85,15 +87,8 @@ def engine_command(engine: str, ranks: int) -> list[str]:
     (lammps), else the executable beside this interpreter or on PATH (Debian's liggghts);
     under ``mpirun`` for several ranks."""
     rec = engines.engine(engine)
-    if wheel := _wheel(rec):
-        exe = [wheel[0]]
-    else:
-        local = Path(sys.executable).parent / rec.executable
-        found = str(local) if local.exists() else shutil.which(rec.executable)
-        if not found:
-            raise EngineError(f"{engine}: '{rec.executable}' not found beside "
-                              f"{sys.executable} or on PATH ({rec.install})")
-        exe = [found]
+    wheel = _wheel(rec)
+    exe = [wheel[0] if wheel else _tool(rec.executable, rec.install)]
     return exe if ranks == 1 else [_tool("mpirun"), "-np", str(ranks), *exe]
 
 

@@ -21,13 +21,20 @@ from decks.engine import EngineError, EngineInterrupted, mark_incomplete, run_en
 from decks.render import render
 from granwave import engines
 from granwave.formats import (
+    DUMP,
+    FINAL,
+    PARAMS,
+    RELAX_RESTART,
+    RELAX_SUMMARY,
+    SERIES,
     SERIES_COLUMNS,
+    SUMMARY,
     iter_tables,
     read_json,
     write_dump_frame,
     write_json,
 )
-from granwave.scene import max_speed, mean_disk_area
+from granwave.scene import max_speed, mean_disk_mass
 
 #: Steps between checks of the blow-up guard.
 GUARD_EVERY = 1000
@@ -76,7 +83,7 @@ def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, A
     engine = params["engine"]["name"]
     rec = engines.engine(engine)
     deck = workdir / rec.deck_file("relax")
-    restart = workdir / "relax.restart"
+    restart = workdir / RELAX_RESTART
     deck.write_text(render(rec.template("relax"), {
         **deck_context(params),
         "data_file": _relative(data_file, workdir),
@@ -90,7 +97,7 @@ def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, A
         raise EngineError(unsettled_message(state, params) + f"\n  engine log: {log}")
     summary = {"params": params, "engine": run.version, "wall_s": run.wall_s,
                "steps_per_s": run.steps_per_s, "atoms": run.atoms, "settled": state}
-    write_json(workdir / "relax.json", summary)
+    write_json(workdir / RELAX_SUMMARY, summary)
     return summary
 
 
@@ -116,7 +123,7 @@ def settledness(thermo: dict[str, float], params: dict[str, Any]) -> dict[str, A
     """The relaxed pile's kinetic energy per disk (in <m> g <a>) and largest speed (in
     sqrt(g <a>)) at the relaxation's end, against ``guards.settled_*``."""
     p, g = params["particles"], params["gravity"]
-    mass = mean_disk_area(p) * p["areal_density"]
+    mass = mean_disk_mass(p)
     energy = thermo.get("ke", float("nan")) / params["N"] / (mass * g * p["radius_mean"])
     speed = thermo.get("vmax", float("nan")) / math.sqrt(g * p["radius_mean"])
     limits = params["guards"]
@@ -153,7 +160,7 @@ def check_series(series: np.ndarray, params: dict[str, Any], log: Path) -> None:
             f"  engine log: {log}"
         )
     ke = series[:, SERIES_COLUMNS.index("ke")]
-    mass = params["N"] * mean_disk_area(params["particles"]) * params["particles"]["areal_density"]
+    mass = params["N"] * mean_disk_mass(params["particles"])
     rms = np.sqrt(2.0 * ke.max() / mass)
     if rms > max_speed(params):
         raise EngineError(
@@ -207,8 +214,8 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     killed and started again resumes from the newest one.
     """
     workdir.mkdir(parents=True, exist_ok=True)
-    (workdir / "summary.json").unlink(missing_ok=True)
-    write_json(workdir / "params.json", params)
+    (workdir / SUMMARY).unlink(missing_ok=True)
+    write_json(workdir / PARAMS, params)
     engine = params["engine"]["name"]
     rec = engines.engine(engine)
     series_part, final_part = workdir / "series.part", workdir / "final.restart.part"
@@ -216,8 +223,7 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     dump_part = workdir / rec.dump_part
     # what the engine writes, and the names it gets once the run has succeeded
     parts = {"series": series_part, "dump": dump_part, "final": final_part}
-    finals = {"series": workdir / "series.txt", "dump": workdir / "dump.lammpstrj.gz",
-              "final": workdir / "final.restart"}
+    finals = {"series": workdir / SERIES, "dump": workdir / DUMP, "final": workdir / FINAL}
     resume = _checkpoint(workdir, params) if params.get("checkpoint_every") else None
     if resume and series_part.exists() and dump_part.exists():
         _truncate_outputs(series_part, dump_part, resume[0])
@@ -267,9 +273,9 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
             "bytes": {p.name: p.stat().st_size for p in (finals["series"], finals["dump"])},
             "complete": True,
         }
-        write_json(workdir / "summary.json", summary)  # last: the run's mark of completion
+        write_json(workdir / SUMMARY, summary)  # last: the run's mark of completion
     except KeyboardInterrupt:  # Ctrl-C after the engine ended, before the summary was out
-        mark_incomplete([*finals.values(), *parts.values(), workdir / "summary.json"])
+        mark_incomplete([*finals.values(), *parts.values(), workdir / SUMMARY])
         raise EngineInterrupted(f"vibrate run in {workdir} interrupted (Ctrl-C while its "
                                 f"outputs were being finished): not a failure; run the "
                                 f"workflow again to redo it\n  engine log: {log}") from None
