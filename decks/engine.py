@@ -29,7 +29,7 @@ class EngineInterrupted(RuntimeError):
     workflow (``snakemake``) runs it again, from its last checkpoint if it has one."""
 
 
-def _signal_name(number: int) -> str:
+def signal_name(number: int) -> str:
     try:
         return signal.Signals(number).name
     except ValueError:
@@ -119,7 +119,7 @@ def parse_log(text: str) -> tuple[str, list[str], list[tuple[float, int, int]]]:
 _MPIRUN_SIGNAL = re.compile(r"EXIT STRING: .*\(signal (\d+)\)")
 
 
-def _stopping_signal(returncode: int, mpirun_output: Path | None) -> int | None:
+def stopping_signal(returncode: int, mpirun_output: Path | None) -> int | None:
     """The signal that ended the engine, or None when it exited by itself.
 
     A single engine process ends by the signal (a negative status), or exits with 128 + its
@@ -192,8 +192,8 @@ def run_engine(
         raise interrupted("Ctrl-C") from None
     wall = time.perf_counter() - start
     under_mpirun = Path(cmd[0]).name == "mpirun"
-    if number := _stopping_signal(proc.returncode, stdout if under_mpirun else None):
-        raise interrupted(f"stopped by {_signal_name(number)}")
+    if number := stopping_signal(proc.returncode, stdout if under_mpirun else None):
+        raise interrupted(f"stopped by {signal_name(number)}")
     text = log.read_text(errors="replace") if log.exists() else ""
     version, errors, loops = parse_log(text)
     problem = None

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -11,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from decks.engine import EngineInterrupted
+from decks.engine import EngineInterrupted, signal_name, stopping_signal
 
 
 class PackInterrupted(EngineInterrupted):
@@ -199,13 +198,8 @@ def pack(params: dict[str, Any], data_path: Path) -> dict[str, Any]:
     except KeyboardInterrupt:  # subprocess.run has already stopped the child
         raise interrupted("Ctrl-C") from None
     rc = proc.returncode
-    if rc < 0 or rc in (128 + signal.SIGINT, 128 + signal.SIGTERM):
-        number = -rc if rc < 0 else rc - 128
-        try:
-            name = signal.Signals(number).name
-        except ValueError:
-            name = f"signal {number}"
-        raise interrupted(f"stopped by {name}")
+    if number := stopping_signal(rc, None):
+        raise interrupted(f"stopped by {signal_name(number)}")
     if rc == _ERROR_STATUS:
         err = json.loads(proc.stdout)
         part.unlink(missing_ok=True)
