@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from analysis.readers import Frame, check_columns, frame_from_table
-from granwave.formats import DUMP_COLUMNS, SERIES_COLUMNS, RunFileError, iter_tables
+from granwave.formats import DUMP_COLUMNS, SERIES_COLUMNS, RunFileError, iter_tables, read_json
 from granwave.scene import max_speed
 
 #: Speeds beyond this many times the blow-up guard's limit are impossible in a finished run.
@@ -50,7 +50,7 @@ def read_run_json(path: Path) -> dict[str, Any]:
     """A run's ``params.json`` or ``summary.json``; one that is not JSON raises
     :class:`RunFileError`."""
     try:
-        return json.loads(Path(path).read_text())
+        return read_json(path)
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise RunFileError(path, f"damaged: not valid JSON ({err})") from err
 

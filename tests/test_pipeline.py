@@ -85,15 +85,23 @@ def plant_run(d: Path, patterns: dict[int, tuple[np.ndarray, np.ndarray]] | None
     """Write the planted run (params.json, series.txt, the dump) into the folder ``d``;
     ``patterns`` (default :data:`PATTERNS`): V_x and h − mean per phase in the period."""
     patterns = PATTERNS if patterns is None else patterns
-    params = {"Gamma": 3.0, "f": 1 / PERIOD, "W": WIDTH, "N": BINS * 4, "system": "main",
-              "seed": 1, "peak_plate_speed": V0, "dump_every": DUMP_EVERY,
+    frames = (_frame(step, patterns) for step in range(0, PERIODS * SPP + 1, DUMP_EVERY))
+    return write_planted_run(d, _series(), frames, BINS * 4)
+
+
+def write_planted_run(d: Path, series: np.ndarray, frames, atoms: int,
+                      dump_every: int = DUMP_EVERY) -> Path:
+    """Write a planted run into the folder ``d``: params.json (the planted scene: Γ = 3,
+    T = 0.1 s, W = 8 cm, lab frame), series.txt (``series``, rows of SERIES_COLUMNS) and
+    the dump (``frames``, each frame's text)."""
+    params = {"Gamma": 3.0, "f": 1 / PERIOD, "W": WIDTH, "N": atoms, "system": "main",
+              "seed": 1, "peak_plate_speed": V0, "dump_every": dump_every,
               "steps_per_period": SPP, "timestep": TIMESTEP, "gravity": G,
               "engine": {"frame": "lab"}, "particles": {"radius_mean": 0.1}}
     (d / "params.json").write_text(json.dumps(params))
-    np.savetxt(d / "series.txt", _series(), header=" ".join(SERIES_COLUMNS))
+    np.savetxt(d / "series.txt", series, header=" ".join(SERIES_COLUMNS))
     with gzip.open(d / "dump.lammpstrj.gz", "wt") as fh:
-        for step in range(0, PERIODS * SPP + 1, DUMP_EVERY):
-            fh.write(_frame(step, patterns))
+        fh.writelines(frames)
     return d
 
 

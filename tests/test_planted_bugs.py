@@ -10,8 +10,6 @@ No engine runs.
 
 from __future__ import annotations
 
-import gzip
-import json
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +22,7 @@ from analysis.fields import surface_profile
 from analysis.pipeline import analyse_run
 from analysis.waves import LOCK, WAVE_SIGNIFICANCE, classify, pattern_amplitude
 from granwave.formats import SERIES_COLUMNS
+from tests.test_pipeline import OPTS, write_planted_run
 
 try:  # the snapshot index helper moves from analysis.pipeline to analysis.context
     from analysis.context import _snapshot_index
@@ -255,20 +254,9 @@ def _frame(step: int) -> str:
 @pytest.fixture(scope="module")
 def unequal_run(tmp_path_factory) -> tuple[Path, dict]:
     d = tmp_path_factory.mktemp("unequal_landings")
-    params = {"Gamma": 3.0, "f": 1 / PERIOD, "W": WIDTH, "N": BINS * 2, "system": "main",
-              "seed": 1, "peak_plate_speed": V0, "dump_every": DUMP_EVERY,
-              "steps_per_period": SPP, "timestep": TIMESTEP, "gravity": G,
-              "engine": {"frame": "lab"}, "particles": {"radius_mean": 0.1}}
-    (d / "params.json").write_text(json.dumps(params))
-    np.savetxt(d / "series.txt", _run_series(), header=" ".join(SERIES_COLUMNS))
-    with gzip.open(d / "dump.lammpstrj.gz", "wt") as fh:
-        for step in range(0, RUN_STEPS + 1, DUMP_EVERY):
-            fh.write(_frame(step))
-    opts = {"bin_width": WIDTH / BINS, "transient": 1, "min_steady_periods": 3,
-            "n_collisions": 3, "correlation_max_gamma": 4.0, "autocorrelation_periods": 1,
-            "autocorrelation_origins": "all", "wave_min_amplitude": 0.05,
-            "surface_quantile": 0.9}
-    return d, analyse_run(d, opts)
+    frames = (_frame(step) for step in range(0, RUN_STEPS + 1, DUMP_EVERY))
+    write_planted_run(d, _run_series(), frames, BINS * 2, dump_every=DUMP_EVERY)
+    return d, analyse_run(d, OPTS)
 
 
 def test_planted_run_has_the_planted_landings(unequal_run):
