@@ -165,35 +165,29 @@ def test_series_rows_against_the_summary(run, tiny_cfg):
              r"series_rows\)")
 
 
-def test_an_atom_at_x_nan(run, tiny_cfg):
-    _edit_atom(run, 20, 6, "x", "nan")
-    _refused(run, tiny_cfg["analysis"], DUMP, r"the frame at step 100000: atom id 7 has "
-             r"x = nan, expected a finite number")
+#: One atom of one frame given an impossible value: (frame, atom row, column, value, what
+#: the refusal must say).
+ATOM_EDITS = {
+    "x = nan": (20, 6, "x", "nan", (r"the frame at step 100000: atom id 7 has x = nan, "
+                                     r"expected a finite number",)),
+    "impossible speed": (20, 6, "vx", "1e30", (
+        r"the frame at step 100000: atom id 7 moves at 1e\+30 cm/s",
+        r"expected at most 2615 cm/s, 2 x the blow-up guard's 1307 cm/s")),
+    "outside the box": (20, 6, "y", "-50", (r"the frame at step 100000: atom id 7 has "
+                                            r"y = -50 cm, outside the frame's box \(-0.32 to",)),
+    "impossible radius": (3, 0, "radius", "0.5", (
+        r"the frame at step 15000: atom id 1 has radius 0.5 cm, expected within "
+        r"radius_min = 0.04 ... radius_max = 0.16 cm",)),
+    "inconsistent mass": (3, 0, "mass", "0.3", (r"atom id 1 has mass 0.3 g, expected "
+                                                r"areal_density x pi radius\^2 = 0.1795\d* g",)),
+}
 
 
-def test_an_atom_at_an_impossible_speed(run, tiny_cfg):
-    _edit_atom(run, 20, 6, "vx", "1e30")
-    _refused(run, tiny_cfg["analysis"], DUMP, r"the frame at step 100000: atom id 7 moves "
-             r"at 1e\+30 cm/s", r"expected at most 2615 cm/s, 2 x the blow-up guard's "
-             r"1307 cm/s")
-
-
-def test_an_atom_outside_the_box(run, tiny_cfg):
-    _edit_atom(run, 20, 6, "y", "-50")
-    _refused(run, tiny_cfg["analysis"], DUMP, r"the frame at step 100000: atom id 7 has "
-             r"y = -50 cm, outside the frame's box \(-0.32 to")
-
-
-def test_an_atom_of_impossible_radius(run, tiny_cfg):
-    _edit_atom(run, 3, 0, "radius", "0.5")
-    _refused(run, tiny_cfg["analysis"], DUMP, r"the frame at step 15000: atom id 1 has "
-             r"radius 0.5 cm, expected within radius_min = 0.04 ... radius_max = 0.16 cm")
-
-
-def test_an_atom_of_inconsistent_mass(run, tiny_cfg):
-    _edit_atom(run, 3, 0, "mass", "0.3")
-    _refused(run, tiny_cfg["analysis"], DUMP, r"atom id 1 has mass 0.3 g, expected "
-             r"areal_density x pi radius\^2 = 0.1795\d* g")
+@pytest.mark.parametrize("case", ATOM_EDITS)
+def test_an_atom_with_an_impossible_value(run, tiny_cfg, case):
+    frame, row, column, value, said = ATOM_EDITS[case]
+    _edit_atom(run, frame, row, column, value)
+    _refused(run, tiny_cfg["analysis"], DUMP, *said)
 
 
 def test_an_atom_missing_from_a_frame(run, tiny_cfg):
