@@ -15,6 +15,7 @@ from __future__ import annotations
 import itertools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from pathlib import Path
 from typing import Any
 
@@ -173,7 +174,7 @@ class RunContext:
         """Per snapshot: whether it lies in the steady window."""
         return self.snapshots.steps >= self.steady_step
 
-    @property
+    @cached_property
     def strobe(self) -> np.ndarray:
         """Per snapshot: steady and the one nearest a whole period (:func:`is_strobe`)."""
         spp, every = self.params["steps_per_period"], self.params["dump_every"]
