@@ -229,13 +229,19 @@ def test_snakemake_as_a_user_who_cannot_write_results_gets_one_message():
 
 
 def _run_as_nobody(work: Path) -> None:
-    proc = subprocess.run(["setpriv", "--reuid=nobody", "--regid=nogroup", "--clear-groups",
-                           sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
+    as_nobody = ["setpriv", "--reuid=nobody", "--regid=nogroup", "--clear-groups",
+                 sys.executable]
+    env = {**os.environ, "HOME": str(work)}
+    # the checkout and its venv must be readable by nobody (a clone in a 0700 folder is not)
+    probe = subprocess.run([*as_nobody, "-c", "import snakemake, granwave"], cwd=work,
+                           capture_output=True, text=True, timeout=120, env=env)
+    if probe.returncode != 0:
+        pytest.skip(f"this checkout or its environment is not readable by user nobody: "
+                    f"{probe.stderr.strip()[-200:]}")
+    proc = subprocess.run([*as_nobody, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
                            "--cores", "1"], cwd=work, capture_output=True, text=True,
-                          timeout=120, env={**os.environ, "HOME": str(work)})
+                          timeout=120, env=env)
     out = proc.stdout + proc.stderr
-    if "Permission denied" in out and "granwave" not in out:
-        pytest.skip("the interpreter is not readable by user nobody here")
     assert proc.returncode != 0
     assert "folder results is not writable" in out and "OSError" not in out
 
