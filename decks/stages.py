@@ -18,6 +18,7 @@ import numpy as np
 
 from decks import pack as packing
 from decks.engine import EngineError, EngineInterrupted, mark_incomplete, run_engine
+from decks.plugin import deck_plugin
 from decks.render import render
 from granwave import engines
 from granwave.formats import (
@@ -65,6 +66,7 @@ def deck_context(params: dict[str, Any]) -> dict[str, Any]:
         "period": 1.0 / params["f"] if "f" in params else 0.0,
         "moving": "f" in params,
         "frame": params["engine"]["frame"],
+        **deck_plugin(params),  # the shear rule, and the plugin it needs (built on demand)
     }
 
 

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from decks.engine import run_engine
+from decks.plugin import deck_plugin
 from decks.render import render
 from granwave import engines, physics
 
@@ -39,8 +40,8 @@ def run_disks(
     deck = workdir / rec.deck_file("disks")
     out = workdir / "disks.dump"
     deck.write_text(render(rec.template("disks"), {
-        **params, "gravity": gravity, "moving": False, "wall": wall, "disks": disks,
-        "legacy_wall": legacy_wall, "W": box[0], "H": box[1],
+        **params, **deck_plugin(params), "gravity": gravity, "moving": False, "wall": wall,
+        "disks": disks, "legacy_wall": legacy_wall, "W": box[0], "H": box[1],
         "skin": 0.2 * min(d["radius"] for d in disks), "every": every, "steps": steps,
         "out_file": out.name, **(context or {}),
     }))

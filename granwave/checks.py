@@ -135,7 +135,8 @@ def _system_problems(cfg: dict[str, Any]) -> list[str]:
 
 
 def _engine_problems(cfg: dict[str, Any]) -> list[str]:
-    """What the chosen engine cannot do (granwave/engines.py): a frame, checkpoints, ranks."""
+    """What the chosen engine cannot do (granwave/engines.py): a frame, checkpoints, a
+    shear-history rule, ranks."""
     problems: list[str] = []
     eng, rec = cfg["engine"], engine(cfg["engine"]["name"])
     if eng["frame"] != "auto" and eng["frame"] not in rec.frames:
@@ -150,6 +151,13 @@ def _engine_problems(cfg: dict[str, Any]) -> list[str]:
         elif eng["frame"] == "lab":
             problems.append("config key 'engine.frame' = 'lab' cannot be checkpointed: a "
                             "restarted wiggle restarts its phase (use plate or auto)")
+    rule = cfg["contact"]["shear_history"]
+    if rule not in rec.shear_histories:
+        able = " or ".join(n for n, e in ENGINES.items() if rule in e.shear_histories)
+        problems.append(f"config key 'contact.shear_history' = {rule!r} is impossible with "
+                        f"{rec.name}: {rec.shear_histories_why} (use "
+                        f"{' or '.join(map(repr, rec.shear_histories))} with {rec.name}, or "
+                        f"engine.name: {able})")
     if rec.max_ranks is not None and eng["mpi_ranks"] > rec.max_ranks:
         ranks = "one rank" if rec.max_ranks == 1 else f"at most {rec.max_ranks} ranks"
         problems.append(f"config key 'engine.mpi_ranks' = {eng['mpi_ranks']!r}: the "

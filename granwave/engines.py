@@ -26,6 +26,9 @@ class Engine:
     #: The frames its vibrated run can use (engine.frame), and why the others are not.
     frames: tuple[str, ...]
     frames_why: str = ""
+    #: The contact.shear_history rules it runs, and why not the others.
+    shear_histories: tuple[str, ...] = ("rescaled", "total")
+    shear_histories_why: str = ""
     #: Whether a run can restart from its own checkpoints (vibrate.checkpoint_periods).
     checkpoints: bool = False
     #: The most MPI ranks one run can use (None: any).
@@ -64,6 +67,11 @@ ENGINES: dict[str, Engine] = {
     "liggghts": Engine(
         name="liggghts", templates="liggghts", suffix=".lig", gzip_dump=False,
         frames=("plate",), frames_why="its primitive walls cannot move", max_ranks=1,
+        shear_histories=("rescaled",),
+        shear_histories_why=("the total-shear rule is built only as a LAMMPS plugin "
+                             "(plugins/totalshear); LIGGGHTS's own tangential history "
+                             "resets the stored displacement at the Coulomb limit, and "
+                             "granwave has no LIGGGHTS build of the source's rule"),
         executable="liggghts", install="apt-get install -y liggghts",
         # Open MPI as a singleton that starts no orted and opens no network transports:
         # about 0.3 s less per start (bench/engine.py)

@@ -16,6 +16,7 @@ from granwave.scene import (
     run_steps,
     steps_per_period,
 )
+from granwave.schema import default
 
 
 @dataclass(frozen=True)
@@ -76,6 +77,14 @@ def point_index(pts: list[Point]) -> dict[tuple[str, int, str], Point]:
     return {(pt.system, pt.seed, pt.key): pt for pt in pts}
 
 
+def contact_params(contact: dict[str, Any]) -> dict[str, Any]:
+    """The contact law as a run records it: ``shear_history`` only where it is not the
+    default (``rescaled``), so that runs of the default law keep the parameters, and
+    Snakemake's params trigger, that they had before the key existed."""
+    usual = default("contact", "shear_history")
+    return {k: v for k, v in contact.items() if (k, v) != ("shear_history", usual)}
+
+
 def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
     """Everything that determines the relaxed pile of ``system`` and ``seed`` (not Γ, f)."""
     sysc = cfg["systems"][system]
@@ -90,7 +99,7 @@ def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
         "particles": dict(cfg["particles"]),
         "radius_min": r_min,
         "radius_max": r_max,
-        "contact": dict(cfg["contact"]),
+        "contact": contact_params(cfg["contact"]),
         "gravity": float(cfg["gravity"]),
         "timestep": float(cfg["timestep"]),
         "accuracy": cfg["accuracy"],

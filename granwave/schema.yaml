@@ -59,6 +59,17 @@ properties:
         type: number
         minimum: 0
         default: 0.2
+      shear_history:
+        description: >
+          What a contact's history spring keeps once the contact slides. rescaled: LAMMPS's
+          rule (gran/hooke/history, wall/gran), the stored shear displacement is rescaled to
+          the Coulomb limit μ|F_n|/k_s (LIGGGHTS resets it likewise). total: the source's
+          rule, the contact's total shear displacement δs is kept, F_s = −sign(δs)
+          min(k_s|δs|, μ|F_n|), so after a reversal the force stays at the cap until δs is
+          back below μ|F_n|/k_s (LAMMPS only: a plugin compiled from plugins/totalshear,
+          which needs cmake and g++).
+        enum: [rescaled, total]
+        default: rescaled
   gravity:
     description: Gravitational acceleration g (cm/s²), pointing down (−y).
     type: number
