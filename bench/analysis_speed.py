@@ -7,6 +7,7 @@ engine wall time from its summary.json. Writes results/analysis_speed.{csv,json,
 
     .venv/bin/python bench/analysis_speed.py results/main/seed1/G3_f10   # an existing run
     .venv/bin/python bench/analysis_speed.py                             # runs one (~5 min)
+    .venv/bin/python bench/analysis_speed.py --smoke --out DIR   # 30 disks, 2 periods
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import shutil
 import sys
 import tempfile
 import time
+from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import pandas as pd
@@ -24,27 +26,44 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from analysis.pipeline import analyse_run  # noqa: E402
 from analysis.readers import iter_frames  # noqa: E402
-from bench.common import relaxed_pile, scene_config, vibrate_point, write_results  # noqa: E402
+from bench.common import (  # noqa: E402
+    bench_parser,
+    output_dir,
+    relaxed_pile,
+    scene_config,
+    vibrate_point,
+    write_results,
+)
 from bench.mda_reader import iter_frames_mdanalysis  # noqa: E402
 from granwave.config import load_config  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
+#: The run made when none is given: (system, top-level config keys); the smoke run's is
+#: tiny (a pile of 30 disks shaken for 2 periods).
+SCENE = ({"W": 16.0, "N": 800}, {})
+SMOKE_SCENE = ({"W": 2.0, "N": 30}, {"relax": {"steps": 300_000}, "vibrate": {"periods": 2}})
 
 
-def timed(fn) -> float:
+def timed(fn: Callable[[], object]) -> float:
+    """Wall seconds of ``fn()``."""
     start = time.perf_counter()
     fn()
     return time.perf_counter() - start
 
 
-def main() -> None:
+def main(argv: Sequence[str] | None = None) -> int:
+    """Time the readers and the analysis on one run; write ``analysis_speed.*``."""
+    parser = bench_parser(__doc__)
+    parser.add_argument("run", nargs="?", type=Path, help="an existing run (default: run one)")
+    args = parser.parse_args(argv)
+    out = output_dir(args)
     with tempfile.TemporaryDirectory() as tmp:
-        if len(sys.argv) > 1:
-            run = Path(tmp) / "run"
-            shutil.copytree(sys.argv[1], run)
+        run = Path(tmp) / "run"
+        if args.run is not None:
+            shutil.copytree(args.run, run)
         else:
-            cfg = scene_config({"W": 16.0, "N": 800, "Gamma": [3.0], "f": [10.0]})
-            run = Path(tmp) / "run"
+            system, top = SMOKE_SCENE if args.smoke else SCENE
+            cfg = scene_config({**system, "Gamma": [3.0], "f": [10.0]}, **top)
             vibrate_point(cfg, relaxed_pile(cfg, Path(tmp) / "pile"), 3.0, 10.0, run)
         summary = json.loads((run / "summary.json").read_text())
         dump = run / "dump.lammpstrj.gz"
@@ -66,9 +85,10 @@ def main() -> None:
              f"= {100 * row['analysis_over_simulation']:.2f} % of it",
              f"- reading every frame: direct {direct:.2f} s, MDAnalysis {mda:.2f} s "
              f"({row['mdanalysis_over_direct']:.1f}× slower): the direct reader is the default"]
-    write_results("analysis_speed", pd.DataFrame([row]), "\n".join(lines))
+    write_results("analysis_speed", pd.DataFrame([row]), "\n".join(lines), out=out)
     print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

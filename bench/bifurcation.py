@@ -10,6 +10,7 @@ Writes results/bifurcation.csv (all points), bifurcation_gamma.csv (the table of
 period-doubling Γ) and bifurcation.png, bifurcation.md.
 
     .venv/bin/python bench/bifurcation.py     # about 10 minutes on 2 cores
+    .venv/bin/python bench/bifurcation.py --smoke --out DIR   # 3 + 2 Γ, seconds
 """
 
 from __future__ import annotations
@@ -17,7 +18,9 @@ from __future__ import annotations
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -27,13 +30,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from analysis.events import collision_intervals  # noqa: E402
 from analysis.readers import read_series  # noqa: E402
-from bench.common import RESULTS, relaxed_pile, scene_config, vibrate_point, write_results  # noqa: E402
+from bench.common import (  # noqa: E402
+    bench_parser,
+    output_dir,
+    relaxed_pile,
+    scene_config,
+    vibrate_point,
+    write_results,
+)
 from granwave import bouncing_ball as bb  # noqa: E402
 from granwave import physics  # noqa: E402
 
 E_PW = physics.restitution(1e7, 1e4, float(physics.disk_mass(0.1, 5.0)))
-EXACT_GAMMAS = np.round(np.arange(1.5, 7.0001, 0.02), 3)
-MD_GAMMAS = list(np.round(np.arange(2.0, 6.0001, 0.25), 3))
 SHOWN = 16  # intervals kept per Γ
 #: Alternation (periods) above which a Γ counts as period-doubled, per model: the single
 #: disk is as clean as the exact ball; the tube's landings jitter by up to 0.2 T even in
@@ -41,10 +49,42 @@ SHOWN = 16  # intervals kept per Γ
 ALTERNATION = {"single disk": 0.01, "narrow tube": 0.3}
 
 
-def exact_rows() -> list[dict]:
+@dataclass(frozen=True)
+class Sizes:
+    """The grids and lengths of one invocation: the exact diagram's Γ, flights and
+    transient (flights), the bisection tolerance of its first doubling, the MD Γ grid,
+    the relaxation, per MD scene (name, system, periods), and the timestep (None: the
+    config's default)."""
+
+    exact_gammas: tuple[float, ...] = tuple(np.round(np.arange(1.5, 7.0001, 0.02), 3))
+    flights: int = 200
+    transient: int = 300
+    tol: float = 1e-4
+    md_gammas: tuple[float, ...] = tuple(np.round(np.arange(2.0, 6.0001, 0.25), 3))
+    relax_steps: int = 400_000
+    scenes: tuple[tuple[str, dict, float], ...] = (
+        ("single disk", {"W": 1.0, "N": 1}, 25.0), ("narrow tube", {"W": 1.0, "N": 50}, 20.0))
+    timestep: float | None = None
+
+    @property
+    def md_step(self) -> float:
+        """The MD grid's resolution."""
+        return float(np.diff(self.md_gammas).min())
+
+
+#: Seconds: three exact Γ, MD at Γ = 2 and 4 (a 10-disk tube) for 4 periods at dt = 2e-6.
+SMOKE = Sizes(exact_gammas=(2.0, 3.5, 5.0), flights=20, transient=40, tol=0.1,
+              md_gammas=(2.0, 4.0), relax_steps=100_000, timestep=2e-6,
+              scenes=(("single disk", {"W": 1.0, "N": 1}, 4.0),
+                      ("narrow tube", {"W": 1.0, "N": 10}, 4.0)))
+
+
+def exact_rows(size: Sizes) -> list[dict]:
+    """The exact ball's last :data:`SHOWN` landing intervals at each Γ of ``size``."""
     rows = []
-    for g in EXACT_GAMMAS:
-        iv = bb.landing_intervals(float(g), E_PW, flights=200, transient=300)[-SHOWN:]
+    for g in size.exact_gammas:
+        iv = bb.landing_intervals(float(g), E_PW, flights=size.flights,
+                                  transient=size.transient)[-SHOWN:]
         rows += [{"model": "exact ball", "Gamma": g, "interval": v} for v in iv]
     return rows
 
@@ -54,10 +94,18 @@ def _folder(root: Path, name: str) -> Path:
     return root / name.replace(" ", "_")
 
 
-def md_scene(name: str, system: dict, gamma: float, periods: float, root: Path) -> list[dict]:
-    cfg = scene_config({**system, "Gamma": MD_GAMMAS, "f": [10.0]},
-                       particles={"radius_std": 0.0} if system["N"] == 1 else {},
-                       relax={"steps": 400_000}, vibrate={"periods": periods})
+def scene_cfg(size: Sizes, system: dict, periods: float) -> dict:
+    """The validated config of one MD scene (a single disk has the mean radius)."""
+    return scene_config({**system, "Gamma": list(size.md_gammas), "f": [10.0]},
+                        particles={"radius_std": 0.0} if system["N"] == 1 else {},
+                        relax={"steps": size.relax_steps}, vibrate={"periods": periods},
+                        **({"timestep": size.timestep} if size.timestep else {}))
+
+
+def md_scene(name: str, system: dict, gamma: float, periods: float, root: Path,
+             size: Sizes) -> list[dict]:
+    """One MD scene shaken at Γ: its last :data:`SHOWN` collision intervals."""
+    cfg = scene_cfg(size, system, periods)
     work = _folder(root, name)
     restart = relaxed_pile(cfg, work)
     run = work / f"G{gamma:g}"
@@ -80,7 +128,7 @@ def first_doubling(rows: pd.DataFrame, threshold: float) -> float:
     return float(doubled.index.min()) if len(doubled) else float("nan")
 
 
-def figure(points: pd.DataFrame) -> None:
+def figure(points: pd.DataFrame, out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -97,46 +145,46 @@ def figure(points: pd.DataFrame) -> None:
     ax.set_ylabel("time between collisions / T")
     ax.set_title(f"Bifurcation diagram (e_pw = {E_PW:.3f})")
     ax.legend(frameon=False)
-    fig.savefig(RESULTS / "bifurcation.png", dpi=150, bbox_inches="tight")
+    fig.savefig(out / "bifurcation.png", dpi=150, bbox_inches="tight")
     plt.close(fig)
 
 
-def main() -> None:
+def main(argv: Sequence[str] | None = None) -> int:
+    """The three diagrams and their first doublings; write ``bifurcation*``."""
+    args = bench_parser(__doc__).parse_args(argv)
+    out = output_dir(args)
+    size = SMOKE if args.smoke else Sizes()
     start = time.perf_counter()
-    rows = exact_rows()
+    rows = exact_rows(size)
     exact_s = time.perf_counter() - start
-    gamma_exact = bb.first_period_doubling(E_PW, 3.0, 3.4)
-    gamma_inelastic = bb.first_period_doubling(0.0, 3.6, 3.9)
-    scenes = [("single disk", {"W": 1.0, "N": 1}, 25.0), ("narrow tube", {"W": 1.0, "N": 50},
-                                                          20.0)]
+    gamma_exact = bb.first_period_doubling(E_PW, 3.0, 3.4, tol=size.tol)
+    gamma_inelastic = bb.first_period_doubling(0.0, 3.6, 3.9, tol=size.tol)
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        for name, system, _ in scenes:  # relax once per scene, serially
-            relaxed_pile(scene_config({**system, "Gamma": MD_GAMMAS, "f": [10.0]},
-                                      particles={"radius_std": 0.0} if system["N"] == 1 else {},
-                                      relax={"steps": 400_000}), _folder(root, name))
+        for name, system, periods in size.scenes:  # relax once per scene, serially
+            relaxed_pile(scene_cfg(size, system, periods), _folder(root, name))
         md_start = time.perf_counter()
         with ProcessPoolExecutor(2) as pool:
-            jobs = [pool.submit(md_scene, name, system, g, periods, root)
-                    for name, system, periods in scenes for g in MD_GAMMAS]
+            jobs = [pool.submit(md_scene, name, system, g, periods, root, size)
+                    for name, system, periods in size.scenes for g in size.md_gammas]
             for job in jobs:
                 rows += job.result()
         md_s = time.perf_counter() - md_start
     points = pd.DataFrame(rows)
     table = pd.DataFrame([
         {"model": "exact ball, e = 0", "first_doubling_Gamma": gamma_inelastic,
-         "reference": bb.period_doubling_inelastic(), "resolution": 1e-4},
+         "reference": bb.period_doubling_inelastic(), "resolution": size.tol},
         {"model": f"exact ball, e = {E_PW:.4f}", "first_doubling_Gamma": gamma_exact,
-         "reference": float("nan"), "resolution": 1e-4},
+         "reference": float("nan"), "resolution": size.tol},
         *({"model": m, "first_doubling_Gamma": first_doubling(points[points["model"] == m],
                                                                 ALTERNATION[m]),
-           "reference": gamma_exact, "resolution": 0.25}
+           "reference": gamma_exact, "resolution": size.md_step}
           for m in ("single disk", "narrow tube")),
     ])
     alt = pd.DataFrame({m: alternations(points[points["model"] == m])
                         for m in ("single disk", "narrow tube")})
-    table.to_csv(RESULTS / "bifurcation_gamma.csv", index=False)
-    figure(points)
+    table.to_csv(out / "bifurcation_gamma.csv", index=False)
+    figure(points, out)
     lines = ["# Bifurcation: first period doubling", "",
              "| model | first doubling Γ | reference | grid |", "| --- | --- | --- | --- |"]
     for _, r in table.iterrows():
@@ -146,12 +194,14 @@ def main() -> None:
               "| Γ | single disk | narrow tube |", "| --- | --- | --- |"]
     lines += [f"| {g:g} | {r['single disk']:.3f} | {r['narrow tube']:.3f} |"
               for g, r in alt.iterrows()]
-    lines += ["", f"Exact diagram ({len(EXACT_GAMMAS)} Γ values): {exact_s:.0f} s; MD "
-              f"(2 × {len(MD_GAMMAS)} runs on 2 cores): {md_s:.0f} s."]
+    lines += ["", f"Exact diagram ({len(size.exact_gammas)} Γ values): {exact_s:.0f} s; MD "
+              f"(2 × {len(size.md_gammas)} runs on 2 cores): {md_s:.0f} s."]
     write_results("bifurcation", points, "\n".join(lines),
-                  {"exact_s": exact_s, "md_s": md_s, "table": table.to_dict("records")})
+                  {"exact_s": exact_s, "md_s": md_s, "table": table.to_dict("records")},
+                  out=out)
     print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -1,11 +1,15 @@
-"""Helpers shared by the benchmarks: configs for reduced scenes and result writing."""
+"""Helpers shared by the benchmarks: configs for reduced scenes, result writing and the
+smoke mode (``--smoke``: tiny sizes, seconds, results in a temporary folder; what
+tests/test_bench_smoke.py runs so that a change which breaks a benchmark fails the suite)."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import platform
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 from typing import Any
@@ -18,6 +22,8 @@ from granwave.formats import PACK_DATA, PACK_META, RELAX_DIR, RELAX_RESTART
 from granwave.plan import Point, relax_params, vibrate_params
 
 RESULTS = Path(__file__).resolve().parent / "results"
+#: Where the benchmarks that keep their runs keep them (ignored by git).
+OUT = Path(__file__).resolve().parent / "out"
 
 
 #: The benchmarks' runs are short (a fraction of a period to 25 periods), too short for
@@ -67,11 +73,53 @@ def machine() -> dict[str, Any]:
 
 
 def write_results(name: str, table: pd.DataFrame, summary: str,
-                  extra: dict[str, Any] | None = None) -> None:
-    """``results/<name>.csv``, ``<name>.json`` (machine + extra) and ``<name>.md``."""
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    table.to_csv(RESULTS / f"{name}.csv", index=False)
-    (RESULTS / f"{name}.json").write_text(json.dumps(
+                  extra: dict[str, Any] | None = None, out: Path = RESULTS) -> None:
+    """``<out>/<name>.csv``, ``<name>.json`` (machine + extra) and ``<name>.md``."""
+    out.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out / f"{name}.csv", index=False)
+    (out / f"{name}.json").write_text(json.dumps(
         {"machine": machine(), **(extra or {}), "rows": table.to_dict("records")},
         indent=2, default=float) + "\n")
-    (RESULTS / f"{name}.md").write_text(summary.rstrip() + "\n")
+    (out / f"{name}.md").write_text(summary.rstrip() + "\n")
+
+
+def bench_parser(doc: str | None) -> argparse.ArgumentParser:
+    """An argument parser with the options every benchmark takes: ``--smoke`` and ``--out``.
+
+    Parameters
+    ----------
+    doc
+        The benchmark's module docstring; its first line is the description.
+    """
+    parser = argparse.ArgumentParser(description=(doc or "").strip().splitlines()[0])
+    parser.add_argument("--smoke", action="store_true",
+                        help="tiny sizes (seconds) through the same code: checks that the "
+                        "benchmark runs, its numbers mean nothing; results go to --out or a "
+                        "fresh temporary folder, never bench/results")
+    parser.add_argument("--out", type=Path,
+                        help="write the results here instead of bench/results")
+    return parser
+
+
+def output_dir(args: argparse.Namespace) -> Path:
+    """Where a benchmark invoked with ``args`` writes its results (created).
+
+    ``--out`` if given, else a fresh temporary folder for ``--smoke`` (a smoke run must
+    never overwrite measured results), else bench/results.
+    """
+    if args.out is not None:
+        out = Path(args.out)
+    elif args.smoke:
+        out = Path(tempfile.mkdtemp(prefix="granwave_smoke_"))
+        print(f"smoke results in {out}", flush=True)
+    else:
+        out = RESULTS
+    out.mkdir(parents=True, exist_ok=True)
+    return out
+
+
+def runs_dir(out: Path, name: str) -> Path:
+    """Where a benchmark that keeps its runs keeps them: bench/out/<name> beside the
+    measured results, ``<out>/out/<name>`` beside any other results folder (a smoke run's
+    runs stay in its own folder)."""
+    return OUT / name if Path(out).resolve() == RESULTS.resolve() else Path(out) / "out" / name

@@ -10,14 +10,18 @@ LAMMPS runs in the lab frame (wiggling plate), LIGGGHTS in the plate frame. Writ
 results/cross_engine.{csv,json,md} and cross_engine.png.
 
     .venv/bin/python bench/cross_engine.py     # about 15 minutes on 2 cores
+    .venv/bin/python bench/cross_engine.py --smoke --out DIR   # tiny scenes, 2e-6 s
 """
 
 from __future__ import annotations
 
 import sys
 import tempfile
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -27,22 +31,69 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from analysis.events import collision_intervals  # noqa: E402
 from analysis.pipeline import analyse_run  # noqa: E402
 from analysis.readers import read_series  # noqa: E402
-from bench.common import RESULTS, relaxed_pile, scene_config, vibrate_point, write_results  # noqa: E402
+from bench.common import (  # noqa: E402
+    bench_parser,
+    output_dir,
+    relaxed_pile,
+    scene_config,
+    vibrate_point,
+    write_results,
+)
 from decks.verification import binary_collision, sliding_disk  # noqa: E402
 from granwave import bouncing_ball as bb  # noqa: E402
 from granwave import physics  # noqa: E402
 from granwave.plan import relax_params  # noqa: E402
 
 ENGINES = ("lammps", "liggghts")
-MAIN_GAMMAS = (2.0, 3.0, 4.0)
-SCAN = tuple(np.round(np.arange(3.0, 3.401, 0.05), 3))
 M = float(physics.disk_mass(0.1, 5.0))
 E_PW = physics.restitution(1e7, 1e4, M)
 
 
-def contact_checks(engine: str, root: Path) -> dict[str, float]:
-    cfg = scene_config({"W": 1.0, "N": 1, "Gamma": [3.0], "f": [10.0]},
-                       engine={"name": engine})
+@dataclass(frozen=True)
+class Sizes:
+    """The single disk's doubling scan, run length and transient (s), the main system
+    (W, N), its Γ and run length, its relaxation and the timestep (None: the config's
+    defaults)."""
+
+    scan: tuple[float, ...] = field(
+        default_factory=lambda: tuple(np.round(np.arange(3.0, 3.401, 0.05), 3)))
+    single_periods: float = 25.0
+    single_transient: float = 0.5
+    main: tuple[float, int] = (16.0, 800)
+    main_gammas: tuple[float, ...] = (2.0, 3.0, 4.0)
+    main_periods: float = 10.0
+    relax_steps: int | None = None
+    timestep: float | None = None
+
+    def top(self, engine: str, **keys: Any) -> dict[str, Any]:
+        """Top-level config keys of a scene on ``engine`` (``keys`` added)."""
+        return {"engine": {"name": engine}, **keys,
+                **({"timestep": self.timestep} if self.timestep else {})}
+
+    def single_cfg(self, engine: str) -> dict[str, Any]:
+        """The single disk's validated config on ``engine`` (the mean radius)."""
+        return scene_config({"W": 1.0, "N": 1, "Gamma": [4.5, *self.scan], "f": [10.0]},
+                            **self.top(engine, particles={"radius_std": 0.0},
+                                       relax={"steps": 100_000},
+                                       vibrate={"periods": self.single_periods}))
+
+    def main_cfg(self, engine: str) -> dict[str, Any]:
+        """The main system's validated config on ``engine``."""
+        width, n = self.main
+        relax = {"relax": {"steps": self.relax_steps}} if self.relax_steps else {}
+        return scene_config({"W": width, "N": n, "Gamma": list(self.main_gammas), "f": [10.0]},
+                            **self.top(engine, vibrate={"periods": self.main_periods}, **relax))
+
+
+#: Seconds: one scan Γ, a 30-disk main system at one Γ, 3 periods each at dt = 2e-6 s.
+SMOKE = Sizes(scan=(3.4,), single_periods=3.0, single_transient=0.1, main=(2.0, 30),
+              main_gammas=(3.0,),
+              main_periods=3.0, relax_steps=100_000, timestep=2e-6)
+
+
+def contact_checks(engine: str, root: Path, size: Sizes) -> dict[str, float]:
+    """Binary collisions (disk–disk, disk–plate) and the sliding disk on ``engine``."""
+    cfg = scene_config({"W": 1.0, "N": 1, "Gamma": [3.0], "f": [10.0]}, **size.top(engine))
     p = relax_params(cfg, "bench", 1)
     pp = binary_collision(p, root / "pp", 0.1, 0.1)
     pw = binary_collision(p, root / "pw", 0.1, None)
@@ -54,21 +105,21 @@ def contact_checks(engine: str, root: Path) -> dict[str, float]:
             "slide_final": float(slide["vx"][slide["t"] > 0.02].mean())}
 
 
-def single_disk(engine: str, gamma: float, root: Path) -> dict[str, object]:
-    cfg = scene_config({"W": 1.0, "N": 1, "Gamma": [4.5, *SCAN], "f": [10.0]},
-                       engine={"name": engine}, particles={"radius_std": 0.0},
-                       relax={"steps": 100_000}, vibrate={"periods": 25})
+def single_disk(engine: str, gamma: float, root: Path, size: Sizes) -> dict[str, object]:
+    """The single disk on ``engine`` at Γ: its last 10 landing intervals."""
+    cfg = size.single_cfg(engine)
     restart = relaxed_pile(cfg, root / f"one_{engine}")
     run = root / f"one_{engine}_G{gamma:g}"
     vibrate_point(cfg, restart, gamma, 10.0, run)
     s = read_series(run / "series.txt")
-    iv = collision_intervals(s["t"], s["p"], M * 981.0, gamma, 0.1, transient=0.5)[-10:]
+    iv = collision_intervals(s["t"], s["p"], M * 981.0, gamma, 0.1,
+                             transient=size.single_transient)[-10:]
     return {"engine": engine, "Gamma": gamma, "intervals": iv}
 
 
-def main_point(engine: str, gamma: float, root: Path) -> dict[str, object]:
-    cfg = scene_config({"W": 16.0, "N": 800, "Gamma": list(MAIN_GAMMAS), "f": [10.0]},
-                       engine={"name": engine}, vibrate={"periods": 10})
+def main_point(engine: str, gamma: float, root: Path, size: Sizes) -> dict[str, object]:
+    """The main system on ``engine`` at Γ: its observables and steps per second."""
+    cfg = size.main_cfg(engine)
     restart = relaxed_pile(cfg, root / f"main_{engine}")
     run = root / f"main_{engine}_G{gamma:g}"
     summary = vibrate_point(cfg, restart, gamma, 10.0, run)
@@ -81,36 +132,44 @@ def main_point(engine: str, gamma: float, root: Path) -> dict[str, object]:
             "U_curve": u[u["t_over_T"] <= 4][["t_over_T", "U"]].to_numpy()}
 
 
-def figure(mains: list[dict]) -> None:
+def figure(mains: list[dict], gammas: Sequence[float], out: Path) -> None:
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(len(MAIN_GAMMAS), 1, sharex=True, figsize=(7, 7))
-    for ax, gamma in zip(axes, MAIN_GAMMAS, strict=True):
+    fig, axes = plt.subplots(len(gammas), 1, sharex=True, figsize=(7, 7), squeeze=False)
+    for ax, gamma in zip(axes[:, 0], gammas, strict=True):
         for m in mains:
             if m["Gamma"] == gamma:
                 ax.plot(m["U_curve"][:, 0], m["U_curve"][:, 1], lw=0.8, label=m["engine"])
         ax.set_ylabel(f"U/(2πAf), Γ={gamma:g}")
         ax.legend(frameon=False, fontsize=8)
-    axes[-1].set_xlabel("t / T")
-    axes[0].set_title("Main system on both engines (800 disks)")
-    fig.savefig(RESULTS / "cross_engine.png", dpi=150, bbox_inches="tight")
+    axes[-1, 0].set_xlabel("t / T")
+    axes[0, 0].set_title("Main system on both engines")
+    fig.savefig(out / "cross_engine.png", dpi=150, bbox_inches="tight")
     plt.close(fig)
 
 
-def main() -> None:
+def main(argv: Sequence[str] | None = None) -> int:
+    """Every comparison on both engines; write ``cross_engine.*``."""
+    args = bench_parser(__doc__).parse_args(argv)
+    out = output_dir(args)
+    size = SMOKE if args.smoke else Sizes()
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        contacts = {e: contact_checks(e, root / e) for e in ENGINES}
-        for e in ENGINES:  # relax each engine's piles once, before the fan-out
-            relaxed_pile(scene_config({"W": 16.0, "N": 800, "Gamma": list(MAIN_GAMMAS),
-                                       "f": [10.0]}, engine={"name": e}), root / f"main_{e}")
+        contacts = {e: contact_checks(e, root / e, size) for e in ENGINES}
+        for e in ENGINES:  # relax each engine's piles once, before the fan-out: two
+            # workers relaxing the same folder on demand race (the second one's pack
+            # finds the first one's pack.data.part gone)
+            relaxed_pile(size.single_cfg(e), root / f"one_{e}")
+            relaxed_pile(size.main_cfg(e), root / f"main_{e}")
         with ProcessPoolExecutor(2) as pool:
-            ones = [pool.submit(single_disk, e, g, root) for e in ENGINES for g in (4.5, *SCAN)]
-            mains = [pool.submit(main_point, e, g, root) for e in ENGINES for g in MAIN_GAMMAS]
+            ones = [pool.submit(single_disk, e, g, root, size)
+                    for e in ENGINES for g in (4.5, *size.scan)]
+            mains = [pool.submit(main_point, e, g, root, size)
+                     for e in ENGINES for g in size.main_gammas]
             ones = [f.result() for f in ones]
             mains = [f.result() for f in mains]
     exact = bb.landing_intervals(4.5, E_PW)[-10:]
@@ -130,9 +189,10 @@ def main() -> None:
         mine = [o for o in ones if o["engine"] == e]
         g45 = next(o for o in mine if o["Gamma"] == 4.5)["intervals"]
         rows.append({"quantity": "single disk long flight at Γ=4.5 (T)", "engine": e,
-                     "value": float(g45.max()), "reference": float(exact.max())})
+                     "value": float(g45.max()) if g45.size else np.nan,
+                     "reference": float(exact.max())})
         doubled = [o["Gamma"] for o in mine
-                   if o["Gamma"] in SCAN and bb.alternation(o["intervals"]) > 1e-2]
+                   if o["Gamma"] in size.scan and bb.alternation(o["intervals"]) > 1e-2]
         rows.append({"quantity": "single disk first doubling Γ (grid 0.05)", "engine": e,
                      "value": min(doubled) if doubled else float("nan"),
                      "reference": bb.first_period_doubling(E_PW, 3.0, 3.4)})
@@ -144,10 +204,10 @@ def main() -> None:
                       "error": m[err]} for q, err in errors.items()]
             rows.append({"quantity": f"wave state at Γ={g:g}", "engine": e,
                          "value": m["wave_state"]})
-            rows.append({"quantity": f"steps/s, 800 disks, Γ={g:g}", "engine": e,
+            rows.append({"quantity": f"steps/s, {size.main[1]} disks, Γ={g:g}", "engine": e,
                          "value": m["steps_per_s"]})
     table = pd.DataFrame(rows)
-    figure(mains)
+    figure(mains, size.main_gammas, out)
     wide = table.pivot_table(index="quantity", columns="engine", values="value",
                              aggfunc="first", sort=False)
     ref = table.groupby("quantity", sort=False)["reference"].first()
@@ -158,9 +218,10 @@ def main() -> None:
             return f"{v:.4g}" if isinstance(v, float | int | np.floating) else str(v)
         lines.append(f"| {q} | {fmt(r['lammps'])} | {fmt(r['liggghts'])} | "
                      f"{fmt(ref.get(q, float('nan')))} |")
-    write_results("cross_engine", table, "\n".join(lines))
+    write_results("cross_engine", table, "\n".join(lines), out=out)
     print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

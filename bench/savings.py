@@ -8,7 +8,8 @@
 - dumps only at the analysis's cadence: from results/engine.csv (bench/engine.py).
 Writes results/savings.{csv,json,md}.
 
-    .venv/bin/python bench/savings.py      # about 2 minutes
+    .venv/bin/python bench/savings.py      # about 3 minutes
+    .venv/bin/python bench/savings.py --smoke --out DIR   # tiny piles, seconds
 """
 
 from __future__ import annotations
@@ -16,6 +17,8 @@ from __future__ import annotations
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 
 import pandas as pd
@@ -23,7 +26,8 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from bench.common import (  # noqa: E402
-    RESULTS,
+    bench_parser,
+    output_dir,
     relaxed_pile,
     scene_config,
     vibrate_point,
@@ -37,29 +41,54 @@ ROOT = Path(__file__).resolve().parent.parent
 E_PW = physics.restitution(1e7, 1e4, float(physics.disk_mass(0.1, 5.0)))
 
 
-def main() -> None:
+@dataclass(frozen=True)
+class Sizes:
+    """What the benchmark runs: the single disk's periods, the two piles and how long
+    each is relaxed (the config's settling guard needs >= 316096 steps for these piles)
+    and shaken."""
+
+    ball_periods: float = 25.0
+    tube: tuple[float, int] = (1.0, 50)
+    main: tuple[float, int] = (16.0, 800)
+    relax_steps: int = 400_000
+    periods: float = 0.5
+
+
+SMOKE = Sizes(ball_periods=2.0, tube=(1.0, 10), main=(2.0, 30), relax_steps=300_000,
+              periods=0.05)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Measure each saving; write ``savings.*``."""
+    args = bench_parser(__doc__).parse_args(argv)
+    out = output_dir(args)
+    size = SMOKE if args.smoke else Sizes()
     rows = []
     start = time.perf_counter()
-    bb.landing_intervals(4.5, E_PW, flights=25, transient=0)
+    bb.landing_intervals(4.5, E_PW, flights=round(size.ball_periods), transient=0)
     exact = time.perf_counter() - start
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         one = scene_config({"W": 1.0, "N": 1, "Gamma": [4.5], "f": [10.0]},
                            particles={"radius_std": 0.0}, relax={"steps": 100_000},
-                           vibrate={"periods": 25})
+                           vibrate={"periods": size.ball_periods})
         md = vibrate_point(one, relaxed_pile(one, root / "one"), 4.5, 10.0, root / "one_run")
-        rows.append({"saving": "single ball: exact model instead of MD (25 periods)",
+        rows.append({"saving": "single ball: exact model instead of MD "
+                     f"({size.ball_periods:g} periods)",
                      "cheap_s": exact, "costly_s": md["engine_wall_s"]})
         per_period = {}
-        for name, system in (("tube", {"W": 1.0, "N": 50}), ("main", {"W": 16.0, "N": 800})):
-            cfg = scene_config({**system, "Gamma": [3.0], "f": [10.0]},
-                               relax={"steps": 200_000}, vibrate={"periods": 0.5})
+        for name, (width, n) in (("tube", size.tube), ("main", size.main)):
+            cfg = scene_config({"W": width, "N": n, "Gamma": [3.0], "f": [10.0]},
+                               relax={"steps": size.relax_steps},
+                               vibrate={"periods": size.periods})
             start = time.perf_counter()
             restart = relaxed_pile(cfg, root / name)
             relax_s = time.perf_counter() - start
             run = vibrate_point(cfg, restart, 3.0, 10.0, root / f"{name}_run")
-            per_period[name] = (run["engine_wall_s"] / 0.5, relax_s / 200_000)
-        rows.append({"saving": "narrow tube W = 1 instead of W = 16, per period",
+            per_period[name] = (run["engine_wall_s"] / size.periods,
+                                relax_s / size.relax_steps)
+        rows.append({"saving": f"narrow tube W = {size.tube[0]:g} instead of W = "
+                     f"{size.main[0]:g}, per period",
                      "cheap_s": per_period["tube"][0], "costly_s": per_period["main"][0]})
     default = load_config(ROOT / "config.yaml")
     relax_steps = default["relax"]["steps"]
@@ -69,7 +98,7 @@ def main() -> None:
     rows.append({"saving": f"relax once, reused by {n_main} main points (default profile)",
                  "cheap_s": n_main * point_s + relax_s,
                  "costly_s": n_main * (point_s + relax_s)})
-    engine = RESULTS / "engine.csv"
+    engine = out / "engine.csv"  # bench/engine.py's, beside these results
     if engine.exists():
         e = pd.read_csv(engine).query("scene == 'main' and engine == 'lammps'")
         e = e.set_index("variant")
@@ -82,11 +111,13 @@ def main() -> None:
              "| saving | cheap (s) | costly (s) | factor |", "| --- | --- | --- | --- |"]
     lines += [f"| {r['saving']} | {r['cheap_s']:.3g} | {r['costly_s']:.3g} | "
               f"{r['factor']:.1f}× |" for _, r in table.iterrows()]
-    lines += ["", f"Relaxation extrapolated from 2·10⁵ measured steps to {relax_steps:.0e}; "
-              "a vibrated point from half a measured period to the profile's periods."]
-    write_results("savings", table, "\n".join(lines))
+    lines += ["", f"Relaxation extrapolated from {size.relax_steps:.0e} measured steps to "
+              f"{relax_steps:.0e}; a vibrated point from {size.periods:g} measured period to "
+              "the profile's periods."]
+    write_results("savings", table, "\n".join(lines), out=out)
     print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
