@@ -29,6 +29,7 @@ load-independent cross-check. Writes results/engine.csv, engine.json and engine.
     .venv/bin/python bench/engine.py              # about 8 minutes on one idle core
     .venv/bin/python bench/engine.py --callgrind 1000 6000   # instructions: about 1 hour
     .venv/bin/python bench/engine.py --steps 20000 --repeats 1   # a quick look
+    .venv/bin/python bench/engine.py --smoke --out DIR   # tiny piles, 10⁴ steps, seconds
 """
 
 from __future__ import annotations
@@ -42,6 +43,7 @@ import sys
 import tarfile
 import tempfile
 import time
+from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from io import BytesIO
 from pathlib import Path
@@ -52,7 +54,13 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.common import RESULTS, relaxed_pile, scene_config, write_results  # noqa: E402
+from bench.common import (  # noqa: E402
+    bench_parser,
+    output_dir,
+    relaxed_pile,
+    scene_config,
+    write_results,
+)
 from decks import stages  # noqa: E402
 from decks.engine import engine_command, engine_env, parse_log  # noqa: E402
 from decks.render import render  # noqa: E402
@@ -63,12 +71,23 @@ ROOT = Path(__file__).resolve().parent.parent
 #: The commit whose templates are the decks "before" the floor work (issue 13).
 BEFORE = "7b4e827"
 GAMMA, F = 3.0, 10.0
-#: Scenes of item 3: (system, relaxation steps, particle overrides).
-SCENES = {
+#: One scene: (system, relaxation steps, particle overrides).
+Scene = tuple[dict[str, float], int, dict[str, float]]
+#: Scenes of item 3 (the tube's relaxation was 200000 steps, which the config's settling
+#: guard now refuses: at least 316096 for this depth).
+SCENES: dict[str, Scene] = {
     "main": ({"W": 16.0, "N": 800}, 400_000, {}),
-    "tube": ({"W": 1.0, "N": 50}, 200_000, {}),
+    "tube": ({"W": 1.0, "N": 50}, 400_000, {}),
     "single": ({"W": 1.0, "N": 1}, 100_000, {"radius_std": 0.0}),
 }
+#: The smoke run's scenes (the same three, tens of disks), steps and repetitions.
+SMOKE_SCENES: dict[str, Scene] = {
+    "main": ({"W": 2.0, "N": 30}, 300_000, {}),
+    "tube": ({"W": 1.0, "N": 10}, 300_000, {}),
+    "single": ({"W": 1.0, "N": 1}, 100_000, {"radius_std": 0.0}),
+}
+#: Two snapshot intervals at the default timestep (a shorter run is refused: no snapshot).
+SMOKE_STEPS, SMOKE_REPEATS = 10_000, 1
 
 #: The end of every bare deck: the timestep, the one observable (U every 100 steps), the run.
 _RUN = """\
@@ -167,8 +186,17 @@ def substitute(deck: str, old: str, new: str) -> str:
     return deck.replace(old, new)
 
 
+def has_revision(rev: str) -> bool:
+    """Whether this clone has the git revision ``rev`` (a shallow clone may not)."""
+    return subprocess.run(["git", "-C", str(ROOT), "cat-file", "-e", f"{rev}^{{commit}}"],
+                          capture_output=True, check=False).returncode == 0
+
+
 def _templates_at(rev: str, dest: Path) -> Path:
     """The ``templates/`` folder at git revision ``rev``, extracted into ``dest``."""
+    if not has_revision(rev):
+        raise SystemExit(f"git revision {rev} is not in this clone (a shallow clone?): "
+                         "fetch the history or pass --before REV")
     tar = subprocess.run(["git", "-C", str(ROOT), "archive", rev, "templates"],
                          check=True, capture_output=True).stdout
     with tarfile.open(fileobj=BytesIO(tar)) as t:
@@ -284,9 +312,10 @@ def run_deck(deck: str, engine: str, how: str, workdir: Path,
     return out
 
 
-def piles(root: Path, scene: str) -> dict[str, Path]:
-    """The relaxed pile of ``scene``: the LAMMPS restart, its data file, a LIGGGHTS restart."""
-    system, relax_steps, particles = SCENES[scene]
+def piles(root: Path, scene: str, spec: Scene) -> dict[str, Path]:
+    """The relaxed pile of ``scene`` (``spec``): the LAMMPS restart, its data file, a
+    LIGGGHTS restart."""
+    system, relax_steps, particles = spec
     cfg = scene_config({**system, "Gamma": [GAMMA], "f": [F]}, relax={"steps": relax_steps},
                        particles=particles)
     restart = relaxed_pile(cfg, root / scene)
@@ -300,8 +329,9 @@ def piles(root: Path, scene: str) -> dict[str, Path]:
     return {"lammps": restart, "liggghts": lig}
 
 
-def scene_params(scene: str, engine: str, steps: int) -> dict[str, Any]:
-    system, relax_steps, particles = SCENES[scene]
+def scene_params(spec: Scene, engine: str, steps: int) -> dict[str, Any]:
+    """Vibrate parameters of the scene ``spec`` on ``engine`` for ``steps`` steps."""
+    system, relax_steps, particles = spec
     periods = steps * 5e-7 * F  # steps at the default timestep
     cfg = scene_config({**system, "Gamma": [GAMMA], "f": [F]}, relax={"steps": relax_steps},
                        particles=particles, engine={"name": engine},
@@ -312,15 +342,15 @@ def scene_params(scene: str, engine: str, steps: int) -> dict[str, Any]:
 
 
 def all_jobs(work: Path, steps: int, templates: dict[str, Path],
-             scenes: tuple[str, ...] = tuple(SCENES), mpi: bool = False,
+             scenes: Mapping[str, Scene] = SCENES, mpi: bool = False,
              ) -> dict[tuple[str, str, str], tuple[str, str]]:
     """(scene, engine, variant) -> (deck, how it starts): every variant on the main
     scene, bare and deck on the others."""
     jobs = {}
-    for scene in scenes:
-        pile = piles(work / "piles", scene)
+    for scene, spec in scenes.items():
+        pile = piles(work / "piles", scene, spec)
         for engine in ("lammps", "liggghts"):
-            params = scene_params(scene, engine, steps)
+            params = scene_params(spec, engine, steps)
             if scene == "main":
                 chosen = variants(engine, params, pile[engine], templates, mpi)
             else:
@@ -360,11 +390,12 @@ def instructions(deck: str, engine: str, workdir: Path) -> int:
 
 
 def callgrind(work: Path, steps: tuple[int, int], templates: dict[str, Path],
-              names: list[str] | None = None, scenes: tuple[str, ...] = ("main",),
+              names: list[str] | None = None, scenes: Mapping[str, Scene] | None = None,
               ) -> pd.DataFrame:
     """Instructions per step from two run lengths' difference (start-up, reading the pile,
     cancels), for the variants ``names`` (default: all started as the stages start them)
     of ``scenes``; two at a time (counts do not depend on load)."""
+    scenes = scenes if scenes is not None else {"main": SCENES["main"]}
     short, long = (all_jobs(work, n, templates, scenes) for n in steps)
     keys = [k for k, (_, how) in short.items()
             if how == "stage" and (names is None or k[2] in names)]
@@ -383,10 +414,10 @@ def callgrind(work: Path, steps: tuple[int, int], templates: dict[str, Path],
     return table
 
 
-def merge_instructions(new: pd.DataFrame) -> pd.DataFrame:
-    """``new`` counts over those of results/engine_instructions.csv (other scenes, variants
+def merge_instructions(new: pd.DataFrame, out: Path) -> pd.DataFrame:
+    """``new`` counts over those of ``out``/engine_instructions.csv (other scenes, variants
     or run lengths kept), each row's ratio to its scene's and engine's bare deck."""
-    old = RESULTS / "engine_instructions.csv"
+    old = out / "engine_instructions.csv"
     keys = ["scene", "engine", "variant"]
     table = new
     if old.exists():
@@ -459,7 +490,7 @@ def before_after(main: pd.DataFrame) -> list[str]:
 
 
 def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str,
-             agreement: dict[str, float]) -> str:
+             agreement: dict[str, float], out: Path) -> str:
     main = table[table["scene"] == "main"]
     lines = [
         f"# Per-step cost at the bare-engine floor, 800 disks (Γ = 3, {steps:.0e} steps)", "",
@@ -491,7 +522,7 @@ def markdown(table: pd.DataFrame, steps: int, repeats: int, before: str,
               "most "
               + ", ".join(f"{v:.1g} ({e})" for e, v in agreement.items())
               + " of each column's largest value."]
-    cg = RESULTS / "engine_instructions.md"
+    cg = out / "engine_instructions.md"
     if cg.exists():  # bench/engine.py --callgrind
         lines += ["", "## Instructions per step", "",
                   *cg.read_text().splitlines()[2:]]
@@ -527,10 +558,11 @@ def instructions_markdown(cg: pd.DataFrame, args: argparse.Namespace) -> str:
     return "\n".join(lines)
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--steps", type=int, default=100_000)
-    ap.add_argument("--repeats", type=int, default=3)
+def main(argv: Sequence[str] | None = None) -> int:
+    """Time every variant (or count instructions); write ``engine.*``."""
+    ap = bench_parser(__doc__)
+    ap.add_argument("--steps", type=int, help="steps per run (default 100000; smoke 10000)")
+    ap.add_argument("--repeats", type=int, help="alternating repetitions (default 3; smoke 1)")
     ap.add_argument("--before", default=BEFORE, help="git revision of the 'before' templates")
     ap.add_argument("--callgrind", type=int, nargs=2, metavar=("N1", "N2"),
                     help="count instructions per step instead (runs of N1 and N2 steps); "
@@ -541,28 +573,38 @@ def main() -> None:
     ap.add_argument("--scenes", nargs="+", default=["main"], choices=list(SCENES),
                     help="with --callgrind: these scenes (results merged into the file's)")
     ap.add_argument("--work", type=Path, help="keep piles and runs here (default: a tmp dir)")
-    args = ap.parse_args()
+    args = ap.parse_args(argv)
+    out = output_dir(args)
+    spec = SMOKE_SCENES if args.smoke else SCENES
+    args.steps = args.steps or (SMOKE_STEPS if args.smoke else 100_000)
+    args.repeats = args.repeats or (SMOKE_REPEATS if args.smoke else 3)
+    if args.smoke and not has_revision(args.before):
+        # a shallow clone: the smoke run checks the code path, any templates will do
+        print(f"smoke: revision {args.before} not in this clone; 'before' is HEAD", flush=True)
+        args.before = "HEAD"
     with tempfile.TemporaryDirectory() as tmp:
         work = args.work or Path(tmp)
         templates = {"now": ROOT / "templates",
                      "before": _templates_at(args.before, work / "before")}
         if args.callgrind:
             cg = merge_instructions(callgrind(work, tuple(args.callgrind), templates,
-                                              args.variants, tuple(args.scenes)))
+                                              args.variants,
+                                              {k: spec[k] for k in args.scenes}), out)
             write_results("engine_instructions", cg, instructions_markdown(cg, args),
-                          {"steps": args.callgrind, "before": args.before})
+                          {"steps": args.callgrind, "before": args.before}, out=out)
             print(instructions_markdown(cg, args))
-            return
-        runs = measure(all_jobs(work, args.steps, templates, mpi=args.mpi), args.repeats,
-                       work / "runs")
+            return 0
+        runs = measure(all_jobs(work, args.steps, templates, spec, mpi=args.mpi),
+                       args.repeats, work / "runs")
         agreement = series_agreement(work / "runs")
     table = summarise(runs)
-    md = markdown(table, args.steps, args.repeats, args.before, agreement)
+    md = markdown(table, args.steps, args.repeats, args.before, agreement, out)
     write_results("engine", table, md, {"steps": args.steps, "repeats": args.repeats,
                                         "before": args.before, "series_agreement": agreement,
-                                        "runs": runs.to_dict("records")})
+                                        "runs": runs.to_dict("records")}, out=out)
     print(md)
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
