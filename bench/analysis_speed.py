@@ -44,6 +44,12 @@ SCENE = ({"W": 16.0, "N": 800}, {})
 SMOKE_SCENE = ({"W": 2.0, "N": 30}, {"relax": {"steps": 300_000}, "vibrate": {"periods": 2}})
 
 
+def scene_cfg(smoke: bool = False) -> dict:
+    """The validated config of the run made when none is given."""
+    system, top = SMOKE_SCENE if smoke else SCENE
+    return scene_config({**system, "Gamma": [3.0], "f": [10.0]}, **top)
+
+
 def timed(fn: Callable[[], object]) -> float:
     """Wall seconds of ``fn()``."""
     start = time.perf_counter()
@@ -62,8 +68,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.run is not None:
             shutil.copytree(args.run, run)
         else:
-            system, top = SMOKE_SCENE if args.smoke else SCENE
-            cfg = scene_config({**system, "Gamma": [3.0], "f": [10.0]}, **top)
+            cfg = scene_cfg(args.smoke)
             vibrate_point(cfg, relaxed_pile(cfg, Path(tmp) / "pile"), 3.0, 10.0, run)
         summary = json.loads((run / "summary.json").read_text())
         dump = run / "dump.lammpstrj.gz"

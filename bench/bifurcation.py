@@ -73,7 +73,7 @@ class Sizes:
 
 
 #: Seconds: three exact Γ, MD at Γ = 2 and 4 (a 10-disk tube) for 4 periods at dt = 2e-6.
-SMOKE = Sizes(exact_gammas=(2.0, 3.5, 5.0), flights=20, transient=40, tol=0.1,
+SMOKE = Sizes(exact_gammas=(2.0, 3.5, 5.0), flights=20, transient=40, tol=0.2,
               md_gammas=(2.0, 4.0), relax_steps=100_000, timestep=2e-6,
               scenes=(("single disk", {"W": 1.0, "N": 1}, 4.0),
                       ("narrow tube", {"W": 1.0, "N": 10}, 4.0)))

@@ -53,7 +53,7 @@ E_PW = physics.restitution(1e7, 1e4, M)
 class Sizes:
     """The single disk's doubling scan, run length and transient (s), the main system
     (W, N), its Γ and run length, its relaxation and the timestep (None: the config's
-    defaults)."""
+    defaults), and the bisection tolerance of the exact ball's first doubling."""
 
     scan: tuple[float, ...] = field(
         default_factory=lambda: tuple(np.round(np.arange(3.0, 3.401, 0.05), 3)))
@@ -64,6 +64,7 @@ class Sizes:
     main_periods: float = 10.0
     relax_steps: int | None = None
     timestep: float | None = None
+    tol: float = 1e-4
 
     def top(self, engine: str, **keys: Any) -> dict[str, Any]:
         """Top-level config keys of a scene on ``engine`` (``keys`` added)."""
@@ -88,7 +89,7 @@ class Sizes:
 #: Seconds: one scan Γ, a 30-disk main system at one Γ, 3 periods each at dt = 2e-6 s.
 SMOKE = Sizes(scan=(3.4,), single_periods=3.0, single_transient=0.1, main=(2.0, 30),
               main_gammas=(3.0,),
-              main_periods=3.0, relax_steps=100_000, timestep=2e-6)
+              main_periods=3.0, relax_steps=100_000, timestep=2e-6, tol=0.2)
 
 
 def contact_checks(engine: str, root: Path, size: Sizes) -> dict[str, float]:
@@ -195,7 +196,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                    if o["Gamma"] in size.scan and bb.alternation(o["intervals"]) > 1e-2]
         rows.append({"quantity": "single disk first doubling Γ (grid 0.05)", "engine": e,
                      "value": min(doubled) if doubled else float("nan"),
-                     "reference": bb.first_period_doubling(E_PW, 3.0, 3.4)})
+                     "reference": bb.first_period_doubling(E_PW, 3.0, 3.4, tol=size.tol)})
         for m in (m for m in mains if m["engine"] == e):
             g = m["Gamma"]
             errors = {"peak_U": "peak_U_err", "collision_velocity": "collision_velocity_err",

@@ -21,12 +21,20 @@ Input: the fast profile's results/aggregate.csv, run with the seeds to compare, 
         [FAST_WALL_S DEFAULT_WALL_S]
 
 The same-window columns need the convergence runs in bench/out/convergence (run
-bench/convergence.py first). Writes bench/results/fast_vs_default.{csv,json,md}.
+bench/convergence.py first). Writes bench/results/fast_vs_default.{csv,json,md}. With
+``--out DIR`` the convergence table and runs are read from DIR (where ``convergence.py
+--out DIR`` wrote them) and the results written there; ``--smoke`` compares with
+convergence.py's smoke runs (their middle cut) and needs ``--fast-config``, the config of
+the small profile whose aggregate.csv is given::
+
+    .venv/bin/python bench/fast_vs_default.py --smoke --out DIR \
+        --fast-config PROFILE/config.yaml PROFILE/results/aggregate.csv
 """
 
 from __future__ import annotations
 
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -35,31 +43,35 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from analysis.pipeline import analyse_run  # noqa: E402
-from bench.common import RESULTS, write_results  # noqa: E402
-from bench.convergence import OUT as CONVERGENCE_RUNS  # noqa: E402
+from bench import convergence  # noqa: E402
+from bench.common import bench_parser, output_dir, runs_dir, write_results  # noqa: E402
 from granwave.config import load_config  # noqa: E402
 from granwave.plan import Point  # noqa: E402
 from granwave.runs import run_dir  # noqa: E402
 
 OBSERVABLES = ("peak_U", "collision_velocity", "tau_over_T", "tau_floor_over_T", "r_Vx",
                "r_dVy", "r_dm", "r_dh", "wave_amplitude", "flight_median_over_T")
-#: The default profile's run length, at which the seed spread is taken.
-PERIODS = 60
+#: The default profile's run length, at which the seed spread is taken (the convergence
+#: runs' middle cut).
+PERIODS = convergence.Sizes().cuts[-2]
 ROOT = Path(__file__).resolve().parent.parent
 
 
-def same_window(fast_cfg: dict, gammas: list[float], seeds: list[int]) -> pd.DataFrame:
-    """The default's runs (dt = 1e-6 s) analysed over the fast profile's window: its
-    periods, with its analysis options (the fixed transient)."""
+def same_window(fast_cfg: dict, gammas: list[float], seeds: list[int],
+                runs: Path = convergence.OUT) -> pd.DataFrame:
+    """The default's runs (dt = 1e-6 s; in ``runs``) analysed over the fast profile's
+    window: its periods, with its analysis options (the fixed transient)."""
     rows = []
     for seed in seeds:
         for gamma in gammas:
-            run = run_dir(CONVERGENCE_RUNS, "main", seed, Point("main", seed, gamma, 10.0).key)
+            run = run_dir(runs, "main", seed, Point("main", seed, gamma, 10.0).key)
             if not (run / "summary.json").exists():
                 continue
-            out = run_dir(CONVERGENCE_RUNS.parent / "fast_window", "main", seed, run.name)
+            out = run_dir(runs.parent / "fast_window", "main", seed, run.name)
             obs = analyse_run(run, fast_cfg["analysis"], fast_cfg["vibrate"]["periods"], out)
-            rows.append({"seed": seed, "Gamma": gamma, **{k: obs[k] for k in OBSERVABLES}})
+            # a run too short for the wave classifier has no wave_amplitude: NaN
+            rows.append({"seed": seed, "Gamma": gamma,
+                         **{k: obs.get(k, np.nan) for k in OBSERVABLES}})
     return pd.DataFrame(rows)
 
 
@@ -77,6 +89,8 @@ def compare(fast: pd.DataFrame, default: pd.DataFrame,
         f, d = fast[fast["Gamma"] == gamma], default[default["Gamma"] == gamma]
         w = window[window["Gamma"] == gamma] if len(window) else window
         for name in OBSERVABLES:
+            if name not in f:  # no run of the profile had it (see same_window)
+                f = f.assign(**{name: np.nan})
             fv, dv = f[name].dropna(), d[name].dropna()
             sigma = float(dv.std(ddof=1))
             row = {"Gamma": gamma, "observable": name, "default_mean": dv.mean(),
@@ -93,22 +107,36 @@ def compare(fast: pd.DataFrame, default: pd.DataFrame,
     return pd.DataFrame(rows)
 
 
-def main() -> None:
-    fast = pd.read_csv(sys.argv[1])
+def main(argv: Sequence[str] | None = None) -> int:
+    """Compare the fast profile's aggregate with the default's seeds; write
+    ``fast_vs_default.*``."""
+    parser = bench_parser(__doc__)
+    parser.add_argument("aggregate", type=Path, help="the fast profile's aggregate.csv")
+    parser.add_argument("walls", type=float, nargs="*", metavar="WALL_S",
+                        help="FAST_WALL_S DEFAULT_WALL_S: the profiles' wall times")
+    parser.add_argument("--fast-config", type=Path, default=ROOT / "config" / "fast.yaml",
+                        help="the fast profile's config (default config/fast.yaml)")
+    args = parser.parse_args(argv)
+    if args.smoke and args.out is None:
+        raise SystemExit("fast_vs_default --smoke needs --out: the convergence smoke's folder")
+    out = output_dir(args)
+    periods = convergence.SMOKE.cuts[-2] if args.smoke else PERIODS
+    fast = pd.read_csv(args.aggregate)
     fast = fast[fast["system"] == "main"]
-    walls = [float(w) for w in sys.argv[2:4]]
-    runs = pd.read_csv(RESULTS / "convergence_runs.csv")
-    default = runs[runs["periods"] == PERIODS]
-    fast_cfg = load_config(ROOT / "config" / "fast.yaml")
-    window = same_window(fast_cfg, sorted(set(fast["Gamma"])), sorted(set(default["seed"])))
+    walls = args.walls[:2]
+    runs = pd.read_csv(out / "convergence_runs.csv")
+    default = runs[runs["periods"] == periods]
+    fast_cfg = load_config(args.fast_config)
+    window = same_window(fast_cfg, sorted(set(fast["Gamma"])), sorted(set(default["seed"])),
+                         runs_dir(out, "convergence"))
     table = compare(fast, default, window)
     worst = table.loc[table["dev_max"].idxmax()]
     within = float((table["dev_max"] <= 2).mean())
     lines = [
         "# The fast profile against the default", "",
-        f"Main system, f = 10 Hz. Default: dt = 1e-6 s, {PERIODS} periods, seeds "
+        f"Main system, f = 10 Hz. Default: dt = 1e-6 s, {periods} periods, seeds "
         f"{sorted(set(default['seed']))} (bench/results/convergence_runs.csv). Fast "
-        f"(config/fast.yaml): dt = {fast_cfg['timestep']:g} s, "
+        f"({args.fast_config.name}): dt = {fast_cfg['timestep']:g} s, "
         f"{fast_cfg['vibrate']['periods']:g} periods, transient fixed at "
         f"{fast_cfg['analysis']['transient']} periods, seeds {sorted(set(fast['seed']))}. "
         "σ = the default's seed std; dev_max = the largest |fast run − default mean| / σ; "
@@ -130,9 +158,11 @@ def main() -> None:
         lines.append(f"Wall time on 2 cores, fresh clones: fast {walls[0]:.0f} s, "
                      f"default {walls[1]:.0f} s.")
     write_results("fast_vs_default", table, "\n".join(lines),
-                  {"worst": worst.to_dict(), "within_2_sigma": within, "wall_s": walls})
+                  {"worst": worst.to_dict(), "within_2_sigma": within, "wall_s": walls},
+                  out=out)
     print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -9,13 +9,15 @@ fresh folder. Each run is analysed into OUT with the config's ``analysis`` secti
 sweep tables are rebuilt in the Snakefile's order, and each per-run file and table is
 compared byte for byte with the profile's own. This is how a change that must not move a
 number (a restructuring) is shown not to (issue 16: 20 runs, 140 files, 5 tables
-identical).
+identical). Its size is its input's: tests/test_bench_smoke.py runs it on a tiny profile.
 """
 
 from __future__ import annotations
 
+import argparse
 import filecmp
 import sys
+from collections.abc import Sequence
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
@@ -29,7 +31,9 @@ from granwave.runs import run_dir  # noqa: E402
 TABLES = ("aggregate.csv", "correlations.csv", "ensemble.csv", "onset.csv", "dispersion.csv")
 
 
-def main(before: Path, after: Path) -> int:
+def reanalyse(before: Path, after: Path) -> int:
+    """Analyse the profile ``before`` (its results/) into ``after`` and compare; 0 if every
+    per-run file is identical (the tables are reported)."""
     cfg = load_config(layered_config([before.parent / "config.yaml"], {}))
     observables, same, differ = [], 0, []
     for pt in points(cfg):  # the order of the aggregate rule's inputs
@@ -51,5 +55,14 @@ def main(before: Path, after: Path) -> int:
     return 0 if not differ else 1
 
 
+def main(argv: Sequence[str] | None = None) -> int:
+    """The command line: RESULTS OUT."""
+    parser = argparse.ArgumentParser(description=(__doc__ or "").strip().splitlines()[0])
+    parser.add_argument("results", type=Path, help="a finished profile's results/ folder")
+    parser.add_argument("out", type=Path, help="a fresh folder for the new analysis")
+    args = parser.parse_args(argv)
+    return reanalyse(args.results, args.out)
+
+
 if __name__ == "__main__":
-    sys.exit(main(Path(sys.argv[1]), Path(sys.argv[2])))
+    sys.exit(main())

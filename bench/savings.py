@@ -58,6 +58,18 @@ SMOKE = Sizes(ball_periods=2.0, tube=(1.0, 10), main=(2.0, 30), relax_steps=300_
               periods=0.05)
 
 
+def scene_cfgs(size: Sizes) -> dict[str, dict]:
+    """The validated configs of the single disk ("one"), the tube and the main pile."""
+    cfgs = {"one": scene_config({"W": 1.0, "N": 1, "Gamma": [4.5], "f": [10.0]},
+                                particles={"radius_std": 0.0}, relax={"steps": 100_000},
+                                vibrate={"periods": size.ball_periods})}
+    for name, (width, n) in (("tube", size.tube), ("main", size.main)):
+        cfgs[name] = scene_config({"W": width, "N": n, "Gamma": [3.0], "f": [10.0]},
+                                  relax={"steps": size.relax_steps},
+                                  vibrate={"periods": size.periods})
+    return cfgs
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Measure each saving; write ``savings.*``."""
     args = bench_parser(__doc__).parse_args(argv)
@@ -67,20 +79,17 @@ def main(argv: Sequence[str] | None = None) -> int:
     start = time.perf_counter()
     bb.landing_intervals(4.5, E_PW, flights=round(size.ball_periods), transient=0)
     exact = time.perf_counter() - start
+    cfgs = scene_cfgs(size)
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        one = scene_config({"W": 1.0, "N": 1, "Gamma": [4.5], "f": [10.0]},
-                           particles={"radius_std": 0.0}, relax={"steps": 100_000},
-                           vibrate={"periods": size.ball_periods})
+        one = cfgs["one"]
         md = vibrate_point(one, relaxed_pile(one, root / "one"), 4.5, 10.0, root / "one_run")
         rows.append({"saving": "single ball: exact model instead of MD "
                      f"({size.ball_periods:g} periods)",
                      "cheap_s": exact, "costly_s": md["engine_wall_s"]})
         per_period = {}
-        for name, (width, n) in (("tube", size.tube), ("main", size.main)):
-            cfg = scene_config({"W": width, "N": n, "Gamma": [3.0], "f": [10.0]},
-                               relax={"steps": size.relax_steps},
-                               vibrate={"periods": size.periods})
+        for name in ("tube", "main"):
+            cfg = cfgs[name]
             start = time.perf_counter()
             restart = relaxed_pile(cfg, root / name)
             relax_s = time.perf_counter() - start

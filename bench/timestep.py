@@ -89,23 +89,33 @@ def dumps_per_period(dt: float) -> int:
     return max(k for k in range(1, DUMPS_PER_PERIOD + 1) if steps % k == 0)
 
 
+def collision_config(dt: float) -> dict:
+    """The binary collisions' config at ``dt``."""
+    return scene_config({"W": 1.0, "N": 1, "Gamma": [3.0], "f": [F]}, timestep=dt,
+                        guards=LOOSE, vibrate={"dumps_per_period": dumps_per_period(dt)})
+
+
 def collisions(dt: float, work: Path, size: Sizes) -> dict[str, float]:
     """e_pp and e_pw of head-on collisions of mean disks at ``dt``."""
-    cfg = scene_config({"W": 1.0, "N": 1, "Gamma": [3.0], "f": [F]}, timestep=dt,
-                       guards=LOOSE, vibrate={"dumps_per_period": dumps_per_period(dt)})
+    cfg = collision_config(dt)
     params = relax_params(cfg, "bench", 1)
     pp = binary_collision(params, work / "pp", 0.1, 0.1)["e"]
     pw = binary_collision(params, work / "pw", 0.1, None)["e"]
     return {"e_pp": pp, "e_pw": pw}
 
 
+def single_config(dt: float, size: Sizes) -> dict:
+    """The single disk's config at ``dt`` (the mean radius, settled for 0.05 s)."""
+    return scene_config({"W": 1.0, "N": 1, "Gamma": [4.5, *size.scan_gammas], "f": [F]},
+                        timestep=dt, guards=LOOSE, particles={"radius_std": 0.0},
+                        relax={"steps": max(1, round(0.05 / dt))},
+                        vibrate={"periods": size.single_periods,
+                                 "dumps_per_period": dumps_per_period(dt)})
+
+
 def single_disk(dt: float, work: Path, size: Sizes) -> dict[str, float]:
     """The single disk's long flight at Γ = 4.5 and its first doubling on the scan."""
-    cfg = scene_config({"W": 1.0, "N": 1, "Gamma": [4.5, *size.scan_gammas], "f": [F]},
-                       timestep=dt, guards=LOOSE, particles={"radius_std": 0.0},
-                       relax={"steps": max(1, round(0.05 / dt))},
-                       vibrate={"periods": size.single_periods,
-                                "dumps_per_period": dumps_per_period(dt)})
+    cfg = single_config(dt, size)
     restart = relaxed_pile(cfg, work)
     weight = float(physics.disk_mass(0.1, 5.0)) * 981.0
     out = {}

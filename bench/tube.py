@@ -23,17 +23,18 @@ reuses them, so that the tables can be rebuilt without the engine; the options b
 subset (written under ``--name``).
 
     .venv/bin/python bench/tube.py [--runs DIR] [--depths 10] [--gammas 2.5 4.5] ...
+    .venv/bin/python bench/tube.py --smoke --out DIR   # depth 2, Γ = 2 and 4, 12 periods
 """
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import resource
 import sys
 import tempfile
 import time
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -47,7 +48,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from analysis import flight as fl  # noqa: E402
 from analysis.frames import series_to_lab  # noqa: E402
 from analysis.readers import read_series  # noqa: E402
-from bench.common import RESULTS, scene_config, write_results  # noqa: E402
+from bench.common import bench_parser, output_dir, scene_config, write_results  # noqa: E402
 from decks import stages  # noqa: E402
 from decks.engine import EngineError  # noqa: E402
 from granwave import bouncing_ball as bb  # noqa: E402
@@ -91,6 +92,31 @@ CODE = {"period 1": "1", "noisy period 1": "n1", "period 2": "2", "2T orbit": "2
 
 
 @dataclass(frozen=True)
+class Sizes:
+    """The grid and lengths of one invocation: the default depths, seeds and Γ (the
+    command line picks others), the periods before and in the steady window, the
+    settling time, the exact balls' Γ step, and the bisections' tolerances (first
+    doubling, end of the period-2 orbit) and landings per 2T-orbit test."""
+
+    depths: tuple[int, ...] = DEPTHS
+    seeds: tuple[int, ...] = SEEDS
+    gammas: tuple[float, ...] = GAMMAS
+    transient: int = TRANSIENT
+    window: int = WINDOW
+    relax_time: float = RELAX_TIME
+    exact_step: float = EXACT_STEP
+    tol: float = 1e-4
+    orbit_tol: float = 1e-3
+    orbit_landings: int = 400
+
+
+#: Seconds: one 10-disk depth, one seed, Γ = 2 and 4, the classifier's fewest periods
+#: (analysis.flight.MIN_PERIODS) after a 2-period transient, coarse bisections.
+SMOKE = Sizes(depths=(2,), seeds=(1,), gammas=(2.0, 4.0), transient=2, window=fl.MIN_PERIODS,
+              exact_step=0.5, tol=0.2, orbit_tol=0.4, orbit_landings=100)
+
+
+@dataclass(frozen=True)
 class Scene:
     """One tube: depth (layers), side walls and seed."""
 
@@ -112,10 +138,11 @@ def timestep() -> float:
     return timestep_for_accuracy(ACCURACY)[0]
 
 
-def config(scene: Scene, gammas: tuple[float, ...]) -> dict[str, Any]:
+def config(scene: Scene, gammas: tuple[float, ...], size: Sizes) -> dict[str, Any]:
     """The validated config of one scene."""
-    top: dict[str, Any] = {"relax": {"steps": round(RELAX_TIME / timestep())},
-                           "vibrate": {"periods": TRANSIENT + WINDOW, "dumps_per_period": 1},
+    top: dict[str, Any] = {"relax": {"steps": round(size.relax_time / timestep())},
+                           "vibrate": {"periods": size.transient + size.window,
+                                       "dumps_per_period": 1},
                            "seeds": [scene.seed], "accuracy": ACCURACY}
     system = {"W": 1.0, "N": scene.n, "Gamma": list(gammas), "f": [F], "walls": scene.walls}
     return scene_config(system, **top)
@@ -125,10 +152,10 @@ def _cached(runs: Path, scene: Scene, gamma: float) -> Path:
     return runs / scene.name / f"G{gamma:g}.npz"
 
 
-def relax(scene: Scene, gammas: tuple[float, ...], root: Path) -> float:
+def relax(scene: Scene, gammas: tuple[float, ...], root: Path, size: Sizes) -> float:
     """Pack and settle one scene's pile; the wall time (s)."""
     start = time.perf_counter()
-    cfg = config(scene, gammas)
+    cfg = config(scene, gammas, size)
     work = root / scene.name
     work.mkdir(parents=True, exist_ok=True)
     params = relax_params(cfg, "bench", scene.seed)
@@ -138,10 +165,10 @@ def relax(scene: Scene, gammas: tuple[float, ...], root: Path) -> float:
 
 
 def vibrate(scene: Scene, gamma: float, gammas: tuple[float, ...], root: Path,
-            runs: Path) -> None:
+            runs: Path, size: Sizes) -> None:
     """Shake one scene at Γ; keep its series (t, p, h = centre of mass − plate) and cost
     in ``runs`` (a refused run keeps its reason)."""
-    cfg = config(scene, gammas)
+    cfg = config(scene, gammas, size)
     work = root / scene.name
     params = vibrate_params(cfg, Point("bench", scene.seed, gamma, F))
     run = work / f"G{gamma:g}"
@@ -163,7 +190,8 @@ def vibrate(scene: Scene, gamma: float, gammas: tuple[float, ...], root: Path,
         (run / name).unlink(missing_ok=True)
 
 
-def classify_run(scene: Scene, gamma: float, runs: Path) -> tuple[dict, list[dict]]:
+def classify_run(scene: Scene, gamma: float, runs: Path,
+                 size: Sizes) -> tuple[dict, list[dict]]:
     """One kept run's motion (a row of the run table) and its steady landings."""
     data = np.load(_cached(runs, scene, gamma))
     row: dict[str, Any] = {**asdict(scene), "N": scene.n, "Gamma": gamma,
@@ -172,7 +200,7 @@ def classify_run(scene: Scene, gamma: float, runs: Path) -> tuple[dict, list[dic
         return {**row, "class": "failed", "wall_s": math.nan, "steps": 0}, []
     t, p, h = data["t"], data["p"].astype(float), data["h"].astype(float)
     weight = float(data["weight"])
-    start = TRANSIENT * T
+    start = size.transient * T
     found = fl.steady(fl.flights(t, p, h, weight, T), start)
     every = fl.steady(fl.flights(t, p, h, weight, T, min_flight=HOP_MIN), start)
     main = fl.main_landings(t, p, weight, gamma, T)
@@ -190,21 +218,22 @@ def classify_run(scene: Scene, gamma: float, runs: Path) -> tuple[dict, list[dic
     return row, landings
 
 
-def exact_gammas(lo: float, hi: float) -> np.ndarray:
-    return np.round(np.arange(lo, hi + 1e-9, EXACT_STEP), 3)
+def exact_gammas(lo: float, hi: float, step: float = EXACT_STEP) -> np.ndarray:
+    """The exact balls' Γ grid from ``lo`` to ``hi``."""
+    return np.round(np.arange(lo, hi + 1e-9, step), 3)
 
 
 def exact_model(e: float) -> str:
     return f"exact e = {e:.3f}"
 
 
-def exact_runs(gammas: np.ndarray) -> tuple[pd.DataFrame, pd.DataFrame]:
+def exact_runs(gammas: np.ndarray, size: Sizes) -> tuple[pd.DataFrame, pd.DataFrame]:
     """The exact balls (e = e_pw and 0) over the same window: per Γ the class (as
     :func:`classify_run`) and the steady landings."""
     rows, landings = [], []
     for e in (E_PW, 0.0):
         for g in gammas:
-            found, z = fl.exact_motion(float(g), e, F, G, TRANSIENT, WINDOW)
+            found, z = fl.exact_motion(float(g), e, F, G, size.transient, size.window)
             motion = fl.pile_motion(found.landing / T, z, LENGTH)
             rows.append({"model": exact_model(e), "Gamma": float(g), **motion.as_dict("")})
             landings += [{"model": exact_model(e), "Gamma": float(g),
@@ -225,13 +254,13 @@ def class_starts(classes: pd.Series) -> list[tuple[float, str]]:
 
 
 def two_t_orbit(e: float, min_flight: float, lo: float = 4.4, hi: float = 4.8,
-                tol: float = 1e-3) -> float:
+                tol: float = 1e-3, n: int = 400) -> float:
     """Γ in [lo, hi] where the exact ball starts landing once every two periods (median
-    landing interval above 1.5 T), flights shorter than ``min_flight`` periods not counted:
-    the end of the period-2 orbit, by bisection."""
+    landing interval of the last n/2 of ``n`` landings above 1.5 T), flights shorter than
+    ``min_flight`` periods not counted: the end of the period-2 orbit, by bisection."""
     def two_t(g: float) -> bool:
-        landings = bb.landings(g, e, 400, min_flight=min_flight * 2 * math.pi)
-        return float(np.median(np.diff(landings[200:]))) / (2 * math.pi) > 1.5
+        landings = bb.landings(g, e, n, min_flight=min_flight * 2 * math.pi)
+        return float(np.median(np.diff(landings[n // 2:]))) / (2 * math.pi) > 1.5
 
     if two_t(lo) or not two_t(hi):
         raise ValueError(f"[{lo}, {hi}] does not bracket the 2T orbit at e = {e}")
@@ -241,15 +270,19 @@ def two_t_orbit(e: float, min_flight: float, lo: float = 4.4, hi: float = 4.8,
     return 0.5 * (lo + hi)
 
 
-def bifurcations() -> dict[str, dict[str, float]]:
+def bifurcations(size: Sizes) -> dict[str, dict[str, float]]:
     """The exact map's first period doubling and end of the period-2 orbit, per e."""
+    def orbit(e: float, min_flight: float) -> float:
+        return two_t_orbit(e, min_flight, tol=size.orbit_tol, n=size.orbit_landings)
+
     return {
-        exact_model(E_PW): {"period 2": bb.first_period_doubling(E_PW, 3.0, 3.4),
-                            "2T orbit": two_t_orbit(E_PW, fl.MIN_FLIGHT),
-                            "2T orbit (no hop cut)": two_t_orbit(E_PW, 0.1)},
+        exact_model(E_PW): {"period 2": bb.first_period_doubling(E_PW, 3.0, 3.4,
+                                                                 tol=size.tol),
+                            "2T orbit": orbit(E_PW, fl.MIN_FLIGHT),
+                            "2T orbit (no hop cut)": orbit(E_PW, 0.1)},
         exact_model(0.0): {"period 2": bb.period_doubling_inelastic(),
-                           "2T orbit": two_t_orbit(0.0, fl.MIN_FLIGHT),
-                           "2T orbit (no hop cut)": two_t_orbit(0.0, 0.1)},
+                           "2T orbit": orbit(0.0, fl.MIN_FLIGHT),
+                           "2T orbit (no hop cut)": orbit(0.0, 0.1)},
     }
 
 
@@ -317,7 +350,7 @@ def seed_table(runs: pd.DataFrame, walls: str, value: str, fmt: str = "{:g}") ->
 
 
 def figure(runs: pd.DataFrame, landings: pd.DataFrame, exact: pd.DataFrame,
-           exact_landings: pd.DataFrame, name: str) -> None:
+           exact_landings: pd.DataFrame, name: str, out: Path) -> None:
     """Per walls (columns) and depth (rows): every steady main landing's phase against Γ
     (seeds side by side) over the exact balls' (e = e_pw black, e = 0 grey), the seeds'
     classes above; the bottom row the lag-1 correlation of the landing phase."""
@@ -369,11 +402,12 @@ def figure(runs: pd.DataFrame, landings: pd.DataFrame, exact: pd.DataFrame,
         ax.legend(frameon=False, fontsize=7, ncol=3)
     axes[0, 0].legend(frameon=False, fontsize=6, ncol=2, loc="upper left")
     fig.tight_layout()
-    fig.savefig(RESULTS / f"{name}.png", dpi=130, bbox_inches="tight")
+    fig.savefig(out / f"{name}.png", dpi=130, bbox_inches="tight")
     plt.close(fig)
 
 
-def run_engine(todo: list[Scene], gammas: tuple[float, ...], runs: Path) -> dict[str, float]:
+def run_engine(todo: list[Scene], gammas: tuple[float, ...], runs: Path,
+               size: Sizes) -> dict[str, float]:
     """Relax and shake every scene whose runs ``runs`` lacks; wall and CPU time (s)."""
     missing = [(sc, g) for sc in todo for g in gammas if not _cached(runs, sc, g).exists()]
     scenes_needed = sorted({sc for sc, _ in missing}, key=lambda s: -s.n)
@@ -382,8 +416,8 @@ def run_engine(todo: list[Scene], gammas: tuple[float, ...], runs: Path) -> dict
     with tempfile.TemporaryDirectory() as tmp, ProcessPoolExecutor(2) as pool:
         root = Path(tmp)
         list(pool.map(relax, scenes_needed, [gammas] * len(scenes_needed),
-                      [root] * len(scenes_needed)))
-        jobs = [pool.submit(vibrate, sc, g, gammas, root, runs)
+                      [root] * len(scenes_needed), [size] * len(scenes_needed)))
+        jobs = [pool.submit(vibrate, sc, g, gammas, root, runs, size)
                 for sc, g in sorted(missing, key=lambda x: -x[0].n)]
         for job in jobs:
             job.result()
@@ -404,41 +438,47 @@ def engine_cost(runs: Path) -> dict[str, float]:
     return {k: float(sum(c[k] for c in past)) for k in ("runs", "wall_s", "cpu_s")}
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def main(argv: Sequence[str] | None = None) -> int:
+    """Classify the tubes and the exact balls; write ``<name>.*``."""
+    parser = bench_parser(__doc__)
     parser.add_argument("--runs", type=Path, help="keep (and reuse) the runs' series here")
-    parser.add_argument("--depths", type=int, nargs="+", default=list(DEPTHS))
+    parser.add_argument("--depths", type=int, nargs="+", help=f"default {DEPTHS}")
     parser.add_argument("--walls", nargs="+", default=list(WALLS), choices=WALLS)
-    parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
-    parser.add_argument("--gammas", type=float, nargs="+", default=list(GAMMAS))
+    parser.add_argument("--seeds", type=int, nargs="+", help=f"default {SEEDS}")
+    parser.add_argument("--gammas", type=float, nargs="+", help="default 1.5 to 5 by 0.5")
     parser.add_argument("--name", default="tube", help="results/<name>.*")
-    args = parser.parse_args()
-    gammas = tuple(args.gammas)
-    todo = [Scene(d, w, s) for d in args.depths for w in args.walls for s in args.seeds]
+    args = parser.parse_args(argv)
+    out = output_dir(args)
+    size = SMOKE if args.smoke else Sizes()
+    gammas = tuple(args.gammas or size.gammas)
+    todo = [Scene(d, w, s) for d in (args.depths or size.depths) for w in args.walls
+            for s in (args.seeds or size.seeds)]
+    seeds = sorted({sc.seed for sc in todo})
     start = time.perf_counter()
-    grid = exact_gammas(min(gammas), max(gammas))
-    exact, exact_landings = exact_runs(grid)
-    known = bifurcations()
+    grid = exact_gammas(min(gammas), max(gammas), size.exact_step)
+    exact, exact_landings = exact_runs(grid, size)
+    known = bifurcations(size)
     exact_s = time.perf_counter() - start
     with tempfile.TemporaryDirectory() as tmp:
         runs = args.runs or Path(tmp)
-        cost = run_engine(todo, gammas, runs)
+        cost = run_engine(todo, gammas, runs, size)
         total = engine_cost(runs) if args.runs else cost
-        classified = [classify_run(sc, g, runs) for sc in todo for g in gammas]
+        classified = [classify_run(sc, g, runs, size) for sc in todo for g in gammas]
     table = pd.DataFrame([r for r, _ in classified])
     landings = pd.DataFrame([x for _, ls in classified for x in ls])
-    figure(table, landings, exact, exact_landings, args.name)
+    figure(table, landings, exact, exact_landings, args.name, out)
     on_grid = exact[np.isclose(exact["Gamma"].to_numpy()[:, None], np.array(gammas)).any(1)]
     lines = ["# The narrow tube's pile motion by depth",
              "", f"W = 1, N = {DISKS_PER_LAYER} × depth, f = {F:g} Hz, walls "
-             f"{' and '.join(args.walls)}, seeds {', '.join(map(str, args.seeds))}; accuracy "
-             f"{ACCURACY} (dt = {timestep():g} s); {TRANSIENT} transient + {WINDOW} steady "
-             f"periods per Γ; relax {RELAX_TIME} s. Classes (analysis.flight.pile_motion): "
+             f"{' and '.join(args.walls)}, seeds {', '.join(map(str, seeds))}; accuracy "
+             f"{ACCURACY} (dt = {timestep():g} s); {size.transient} transient + "
+             f"{size.window} steady periods per Γ; relax {size.relax_time} s. Classes "
+             "(analysis.flight.pile_motion): "
              "1 period 1, n1 noisy period 1, 2 period 2, 2T the 2T orbit, irr irregular; "
              "\"2 (3/3)\": all three seeds agree.", "",
              "## The exact ball: classes against its bifurcations", "",
              f"The same classifier on the exact ball's flights and Poincaré section over the "
-             f"same window, Γ step {EXACT_STEP:g}; the bifurcations from the exact map "
+             f"same window, Γ step {size.exact_step:g}; the bifurcations from the exact map "
              "(the period-2 orbit's end: where its short flight falls below the 0.2 T hop "
              "cut, and where it vanishes).", "",
              "| ball | class starts (Γ: class) | first period doubling | 2T orbit from "
@@ -449,8 +489,9 @@ def main() -> None:
         k = known[model]
         lines.append(f"| {model} | {starts} | {k['period 2']:.4f} | {k['2T orbit']:.3f} | "
                      f"{k['2T orbit (no hop cut)']:.3f} |")
+    # NaN where the grid has no doubled Γ (a subset below the doubling: --gammas 2 2.5)
     exact_from = {e: min(on_grid[(on_grid["model"] == exact_model(e))
-                                 & on_grid["class"].isin(DOUBLED)]["Gamma"])
+                                 & on_grid["class"].isin(DOUBLED)]["Gamma"], default=math.nan)
                   for e in (E_PW, 0.0)}
     lines += ["", "## Where the tube doubles", "",
               "Lowest Γ of the grid with period 2 or the 2T orbit (the exact balls: from "
@@ -486,14 +527,15 @@ def main() -> None:
                    "engine_total": total,
                    "bifurcations": known, "exact": exact.to_dict("records"),
                    "accuracy": ACCURACY, "timestep": timestep(),
-                   "transient_periods": TRANSIENT, "window_periods": WINDOW,
+                   "transient_periods": size.transient, "window_periods": size.window,
                    "thresholds": {k: getattr(fl, k) for k in (
                        "ALTERNATING", "MIN_GAP", "RATE_SPLIT", "CLUSTER_RATIO",
                        "MIN_HEIGHT_GAP", "SCATTER_HEIGHT", "TIGHT_PHASE", "TIGHT_HEIGHT",
                        "IRREGULAR_PHASE", "MIN_PERIODS", "MIN_LANDINGS", "POINCARE_PHASE",
-                       "MIN_FLIGHT")}})
+                       "MIN_FLIGHT")}}, out=out)
     print("\n".join(lines))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())
