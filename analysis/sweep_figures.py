@@ -24,9 +24,13 @@ from granwave import formats, physics  # noqa: E402
 from granwave.runs import table_run_dir  # noqa: E402
 
 STATE_MARKERS = {"none": ("o", "0.6"), "f/2": ("s", "tab:red"), "f/4": ("D", "tab:blue"),
-                 "other": ("^", "tab:green"), "static": ("v", "tab:brown"),
-                 "undetermined": ("x", "k")}
-STATE_LABELS = {"other": "other (unlocked line)", "static": "static pattern (no wave)"}
+                 "other": ("^", "tab:green"), "incoherent": ("h", "tab:purple"),
+                 "static": ("v", "tab:brown"), "undetermined": ("x", "k")}
+STATE_LABELS = {"other": "other (unlocked line)", "static": "static pattern (no wave)",
+                "incoherent": "band pattern, no locked line"}
+#: The floor column of each band's amplitude (analysis.waves.amplitude_floor).
+FLOOR_LEVELS = {"f/2": "wave_amplitude_half_floor_level",
+                "f/4": "wave_amplitude_quarter_floor_level"}
 BRANCH_STYLE = {"independent": ("o", "-"), "up": ("^", "--"), "down": ("v", ":")}
 
 
@@ -40,11 +44,28 @@ def _why_undetermined(rows: pd.DataFrame) -> str:
 
 def shown_state(rows: pd.DataFrame) -> pd.Series:
     """The state a figure draws: "other" with detail "static" (a frozen surface, e.g. an
-    unfluidised pile, no wave) apart from "other" proper (a line locked to neither band)."""
+    unfluidised pile, no wave) or "incoherent" (a band pattern above its noise floor
+    without a locked line) apart from "other" proper (a line locked to neither band)."""
     state = rows["wave_state"].astype(str)
     if "wave_detail" in rows:
-        state = state.mask((state == "other") & (rows["wave_detail"] == "static"), "static")
+        for detail in ("static", "incoherent"):
+            state = state.mask((state == "other") & (rows["wave_detail"] == detail), detail)
     return state
+
+
+def above_floor(rows: pd.DataFrame, band: str | pd.Series, col: str | None = None
+                ) -> pd.Series:
+    """Whether each run's amplitude ``col`` (default ``wave_amplitude``) of ``band`` (one
+    band, or each run's ``wave_band``) stands out from its noise floor; True where the
+    band has no floor (static, an unlocked line) or the table predates floors."""
+    col = col or "wave_amplitude"
+    bands = band if isinstance(band, pd.Series) else pd.Series(band, index=rows.index)
+    out = pd.Series(True, index=rows.index)
+    for b, level in FLOOR_LEVELS.items():
+        if level in rows:
+            sel = bands == b
+            out[sel] = ~(rows.loc[sel, col] <= rows.loc[sel, level])
+    return out
 
 
 def _mark(ax: plt.Axes, x: pd.Series, y: pd.Series, state: str, **kw: Any) -> None:
@@ -66,6 +87,8 @@ def fig_phase(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.F
     rows = rows[rows["branch"] == "independent"]
     fig, ax = plt.subplots(figsize=(8, 0.9 * rows["f"].nunique() + 3.2))
     amp = rows.get("wave_amplitude", pd.Series(np.nan, index=rows.index))
+    if "wave_band" in rows:  # an amplitude at its noise floor is no pattern's: no colour
+        amp = amp.where(above_floor(rows, rows["wave_band"].astype(str)))
     vmax = float(np.nanmax(amp)) if np.isfinite(amp).any() else 1.0
     sc = None
     shown = shown_state(rows)
@@ -128,13 +151,21 @@ def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> p
                 half = (fit["state_from"].iloc[0] - fit["state_below"].iloc[0]) / 2
                 label += f"; state from {fit['state_gamma'].iloc[0]:.2f} ± {half:.2f}"
             ax.errorbar(m["Gamma"], m[col], m["sigma"], marker=marker, ls=ls, capsize=2, ms=4,
-                        color=colours[f], label=label)
+                        color=colours[f], mfc="none", label=label)
+            # filled: the runs whose amplitude stands out from its noise floor (dotted)
+            if FLOOR_LEVELS[band] in runs:
+                fl = runs.assign(up=above_floor(runs, band, col)).groupby("Gamma").agg(
+                    level=(FLOOR_LEVELS[band], "mean"), up=("up", "all"), a=(col, "mean"))
+                ax.plot(fl.index, fl["level"], ls=":", lw=0.8, color=colours[f])
+                up = fl[fl["up"]]
+                ax.plot(up.index, up["a"], ls="none", marker=marker, ms=4, color=colours[f])
         if not np.isfinite(rows[col]).any():
             ax.text(0.5, 0.5, f"no wave amplitude:\n{_why_undetermined(rows)}", ha="center",
                     va="center", transform=ax.transAxes, fontsize=8)
         ax.set_xlabel("Γ")
         ax.set_ylabel(f"{band} surface pattern amplitude (cm)")
-        ax.set_title(f"{band} band (onset: A² = b + a max(Γ − Γ_c, 0))", fontsize=9)
+        ax.set_title(f"{band} band (onset: A² = b + a max(Γ − Γ_c, 0)); dotted: the "
+                     "noise floor, open: at or below it", fontsize=9)
         ax.legend(frameon=False, fontsize=7)
     return fig
 
@@ -198,7 +229,8 @@ def fig_wave_states(results: Path, opts: dict[str, Any], table: pd.DataFrame) ->
     rows = _system(table, opts["system"])
     rows = rows[rows["branch"] == "independent"]
     shown = shown_state(rows)
-    states = [s for s in ("f/2", "f/4", "other", "static", "none") if (shown == s).any()]
+    states = [s for s in ("f/2", "f/4", "other", "incoherent", "static", "none")
+              if (shown == s).any()]
     fig, axes = plt.subplots(max(1, len(states)), 3, figsize=(15, 3.6 * max(1, len(states))),
                              squeeze=False)
     for ax_row, state in zip(axes, states, strict=False):

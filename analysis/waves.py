@@ -73,7 +73,13 @@ too). Else "other"/"static" if the static order reaches :func:`static_threshold`
 frozen or slowly wandering pattern); else "none". The run's state is that of the field
 with the strongest f/2 or f/4 line (the deciding field); without one, "other" if a field
 says so, else "none"; ``secondary`` names the other locked band where some field's order
-there also reaches the threshold (f/2 and f/4 together). An "other" run whose
+there also reaches the threshold (f/2 and f/4 together). A run left "none" so far whose
+``amplitude_field`` pattern in the f/2 or f/4 band stands out from that amplitude's noise
+floor (:func:`amplitude_floor`: above the floor's mean + FLOOR_SIGMAS standard deviations)
+and reaches ``min_amplitude`` is "other"/"incoherent" in that band (the one further above
+its floor; the other, if it stands out too, is ``secondary``): power in the band spread
+over wavenumbers or over periods (phase kinks, a pattern that comes and goes), neither
+noise nor a wave locked in one mode. An "other" run whose
 ``amplitude_field`` pattern (the surface, cm) is below ``min_amplitude`` is "none": a
 frozen roughness of the grain scale is not a pattern. A locked f/2 or f/4 line needs no
 such floor: noise does not reach the order threshold there, and at high f (plate
@@ -99,7 +105,12 @@ wave a·cos(kx)·g_k whose strobe sequence g_k is the band's own: (−1)^k for f
 (a = √2 rms); i.e. the crest height at the antinode, at the pattern's strongest phase of
 the period (the factor :data:`BAND_SHAPE`, (peak/rms)² of g_k, which turns a mean square
 into a crest height; it does not enter the orders).
-Its spread is the standard deviation of the same quantity over blocks of 4 periods. The
+Its spread is the standard deviation of the same quantity over blocks of 4 periods.
+The subtraction removes the noise's mean, not the bias of picking the strongest phase nor
+that of noise far from Gaussian; where the noise is large (the surface of a pile in long
+flights, Γ ≳ 6 at 10 Hz) these leave an amplitude of the order of a centimetre on no
+pattern at all. Each f/2 and f/4 amplitude therefore carries its noise floor, the same
+estimator applied to the run with its periods permuted (:func:`amplitude_floor`). The
 dominant wavenumber index n* is quantised by the periodic box: λ = W/n*, and a box-free
 λ lies in [W/(n* + ½), W/(n* − ½)] (the resolution). ``wavelength_centroid`` is W over
 the power-weighted mean of n* − 1, n*, n* + 1 (a pattern between two box modes).
@@ -161,6 +172,12 @@ STATIC_SIGNIFICANCE = THRESHOLDS[(MIN_PERIODS, 40)][1]
 PHASE_SMOOTH = 0.05
 #: Periods per block of the amplitude's spread.
 BLOCK_PERIODS = 4
+#: Permutations of the periods that measure an amplitude's noise floor
+#: (:func:`amplitude_floor`), their generator's seed, and how many of their standard
+#: deviations above their mean an amplitude must lie to stand out from that floor.
+FLOOR_SHUFFLES = 16
+FLOOR_SEED = 20261221
+FLOOR_SIGMAS = 3.0
 #: Fields :func:`classify` reads when present, surface first (its amplitude is in cm).
 WAVE_FIELDS = ("s", "Vx", "m", "h")
 #: Centre (cycles per period) of each band.
@@ -322,6 +339,23 @@ def robust_mean(values: np.ndarray, noise_bins: np.ndarray, level: float | None 
     return mean if mean > 0 else float(np.finfo(float).tiny)
 
 
+def _robust_means_by_phase(power: np.ndarray, noise_bins: np.ndarray) -> np.ndarray:
+    """:func:`robust_mean` of ``power[:, φ, :].T`` for every phase φ at once (``power`` is
+    ``[ε, φ, x]``): the mean over x and the noise bins, less the bins above NOISE_CLIP ×
+    their median at that phase and their ε-neighbours."""
+    median = np.median(power[noise_bins], axis=(0, 2))                     # [φ]
+    cut = NOISE_CLIP * median
+    above = power > cut[None, :, None]
+    high = above.copy()
+    high[1:] |= above[:-1]
+    high[:-1] |= above[1:]
+    keep = noise_bins[:, None, None] & ~high
+    count = keep.sum(axis=(0, 2))
+    total = np.where(keep, power, 0.0).sum(axis=(0, 2))
+    mean = np.where(count > 0, total / np.maximum(count, 1), median / np.log(2))
+    return np.where(mean > 0, mean, np.finfo(float).tiny)
+
+
 def _smooth_in_n(levels: np.ndarray, extra: int = 0) -> np.ndarray:
     """Each row's level replaced by the least-squares line through the logarithms of the
     2·NOISE_POOL + 1 rows around it (n − NOISE_POOL … n + NOISE_POOL, shifted inwards at
@@ -472,16 +506,21 @@ def pattern_amplitude(values: np.ndarray, t_over_T: np.ndarray, band: str,
 
     ``band`` is "f/2", "f/4", "static", or "line" for a band centred on ``line_eps``
     (cycles per period, an unlocked line)."""
-    cube, per = strobe_cube(values, t_over_T)
-    g = _pattern(cube)
-    k = g.shape[0]
+    cube, _ = strobe_cube(values, t_over_T)
+    return _cube_amplitude(_pattern(cube), band, line_eps)
+
+
+def _cube_amplitude(g: np.ndarray, band: str, line_eps: float | None = None
+                    ) -> PatternAmplitude:
+    """:func:`pattern_amplitude` of a pattern cube ``g[period, phase, x]``."""
+    k, per = g.shape[0], g.shape[1]
     _, bands, noise_bins = _band_masks(k, line_eps if band == "line" else None)
     spec = np.fft.rfft(g, axis=0)
     power = np.abs(spec) ** 2                               # [ε, φ, x]
     # Parseval: mean over periods of b² = Σ_j w_j |G_j|² / K²; the noise's expected share
     # of it at each phase: the band's Σ w_j times the mean power of a noise bin there
     # (over x and the noise bins, lines left out: robust_mean)
-    per_bin = np.array([robust_mean(power[:, f, :].T, noise_bins) for f in range(per)])
+    per_bin = _robust_means_by_phase(power, noise_bins)
     noise_ms = fold_weights(k)[bands[band]].sum() * per_bin / k**2   # [φ]
     spec[~bands[band]] = 0.0
     b = np.fft.irfft(spec, n=k, axis=0)
@@ -501,6 +540,45 @@ def pattern_amplitude(values: np.ndarray, t_over_T: np.ndarray, band: str,
     each = np.sqrt(factor * np.clip(blocks - noise_ms[near].mean(), 0.0, None))
     spread = float(each.std(ddof=1)) if nb > 1 else float("nan")
     return PatternAmplitude(amp, spread, nb, best / per)
+
+
+@dataclass(frozen=True)
+class AmplitudeFloor:
+    """What :func:`pattern_amplitude` reads on the run's own periods put out of order."""
+
+    mean: float        # mean amplitude over the shuffles (the field's units)
+    std: float         # its standard deviation over the shuffles
+    shuffles: int
+
+    @property
+    def level(self) -> float:
+        """The amplitude a pattern must exceed to stand out: mean + FLOOR_SIGMAS × std."""
+        return self.mean + FLOOR_SIGMAS * self.std
+
+
+def amplitude_floor(values: np.ndarray, t_over_T: np.ndarray, band: str,
+                    shuffles: int = FLOOR_SHUFFLES, seed: int = FLOOR_SEED) -> AmplitudeFloor:
+    """The noise floor of ``band``'s amplitude ("f/2", "f/4"), measured on the run itself.
+
+    The periods of the strobe cube are permuted (every phase and x of a period kept
+    together) and :func:`pattern_amplitude` is applied as to the run: a permutation leaves
+    each period's spatial pattern and the phase dependence of the noise as they are, and
+    spreads any coherence between periods, a locked line's included, over all ε. What the
+    estimator still reads is its own bias on this run's noise: the picked phase's positive
+    excursion, noise far from Gaussian or strongly modulated over the period (the surface
+    of a pile in a long flight). The permutations come from a fixed seed, so the same run
+    gives the same floor. A real pattern's own power is spread over the band as well (a
+    locked wave's floor is about a tenth of its amplitude), so on a run with a pattern the
+    floor is an upper bound on the noise's part. Static patterns survive a permutation;
+    they have no floor here."""
+    if band not in ("f/2", "f/4"):
+        raise ValueError(f"band {band!r}: the floor is measured for 'f/2' and 'f/4'")
+    cube, _ = strobe_cube(values, t_over_T)
+    g = _pattern(cube)
+    rng = np.random.default_rng(seed)
+    amps = np.array([_cube_amplitude(g[rng.permutation(g.shape[0])], band).amplitude
+                     for _ in range(shuffles)])
+    return AmplitudeFloor(float(amps.mean()), float(amps.std(ddof=1)), shuffles)
 
 
 @dataclass(frozen=True)
@@ -538,7 +616,7 @@ class WaveClassification:
     """A run's wave state from several fields, with the surface pattern's size."""
 
     state: str                      # "none", "f/2", "f/4" or "other"
-    detail: str                     # "static"/"unlocked" for "other", else ""
+    detail: str                     # "static"/"unlocked"/"incoherent" for "other"
     deciding_field: str             # the field whose order decided ("" for "none")
     fields: dict[str, FieldOrder]   # every field's orders and own state
     band: str                       # band of the amplitude and λ: f/2, f/4, static, line
@@ -554,6 +632,8 @@ class WaveClassification:
                                     # also reaches wave_threshold (a mixed pattern)
     threshold: float = float("nan")         # wave_threshold(periods, bins) of the run
     static_threshold: float = float("nan")  # static_threshold(periods, bins)
+    floor_half: AmplitudeFloor | None = None     # amplitude_floor of amplitude_half
+    floor_quarter: AmplitudeFloor | None = None  # and of amplitude_quarter
 
     def as_dict(self, prefix: str = "wave_") -> dict[str, float | int | str]:
         """Flat scalars for observables.json (keys start with ``prefix``)."""
@@ -576,6 +656,11 @@ class WaveClassification:
             "secondary": self.secondary, "threshold": self.threshold,
             "static_threshold": self.static_threshold,
         }
+        for key, fl in (("half", self.floor_half), ("quarter", self.floor_quarter)):
+            if fl is not None:
+                out[f"amplitude_{key}_floor"] = fl.mean
+                out[f"amplitude_{key}_floor_std"] = fl.std
+                out[f"amplitude_{key}_floor_level"] = fl.level
         for name, o in self.fields.items():
             out.update({f"{name}_order_half": o.half, f"{name}_order_quarter": o.quarter,
                         f"{name}_order_static": o.static, f"{name}_order_line": o.line,
@@ -622,9 +707,21 @@ def classify(
                     if others else "")
         state = "other" if others else "none"
         detail = orders[deciding].detail if others else ""
-    amp = {b: pattern_amplitude(fields[amplitude_field], t_over_T, b) for b in ("f/2", "f/4")}
+    surface = fields[amplitude_field]
+    amp = {b: pattern_amplitude(surface, t_over_T, b) for b in ("f/2", "f/4")}
+    floor = {b: amplitude_floor(surface, t_over_T, b) for b in ("f/2", "f/4")}
+    # a band pattern above its own floor and the roughness floor, without a line that
+    # reaches the threshold in any field: power in the band spread over wavenumbers or
+    # periods (phase kinks, a pattern that comes and goes), not noise and not a wave
+    standing = [b for b in ("f/2", "f/4") if amp[b].amplitude > floor[b].level
+                and amp[b].amplitude >= min_amplitude]
+    secondary = ""
     line_eps = None
-    if state in ("f/2", "f/4"):
+    if state == "none" and standing:
+        band = max(standing, key=lambda b: amp[b].amplitude / floor[b].level)
+        state, detail, deciding = "other", "incoherent", amplitude_field
+        secondary = next((b for b in standing if b != band), "")
+    elif state in ("f/2", "f/4"):
         band = state
     elif state == "other" and detail == "static":
         band = "static"
@@ -632,19 +729,18 @@ def classify(
         band, line_eps = "line", orders[deciding].line_eps
     else:
         band = max(("f/2", "f/4"), key=lambda b: amp[b].amplitude)
-    main = amp[band] if band in amp else pattern_amplitude(
-        fields[amplitude_field], t_over_T, band, line_eps)
+    main = amp[band] if band in amp else pattern_amplitude(surface, t_over_T, band, line_eps)
     if state == "other" and main.amplitude < min_amplitude:  # grain-scale roughness
         state, detail = "none", ""
     spectrum = spectra[deciding if deciding else amplitude_field]
     other_band = {"f/2": "quarter", "f/4": "half"}.get(state)
     threshold = wave_threshold(spectrum.periods, nx)
-    secondary = ("f/4" if state == "f/2" else "f/2") if other_band and any(
-        getattr(o, other_band) >= threshold for o in orders.values()) else ""
+    if other_band and any(getattr(o, other_band) >= threshold for o in orders.values()):
+        secondary = "f/4" if state == "f/2" else "f/2"
     return WaveClassification(
         state, detail, deciding if state != "none" else "", orders, band,
         float(BAND_CENTRES.get(band, line_eps if line_eps is not None else np.nan)),
         amplitude_field, main, amp["f/2"], amp["f/4"],
         wavelength(spectrum, band, width, line_eps),
         spectrum.periods, spectrum.samples_per_period, secondary, threshold,
-        static_threshold(spectrum.periods, nx))
+        static_threshold(spectrum.periods, nx), floor["f/2"], floor["f/4"])

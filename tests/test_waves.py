@@ -352,6 +352,74 @@ def test_pure_noise_leaves_an_amplitude_near_zero(periods):
         assert max(amps) < np.sqrt(3 * c * sigma), (band, amps)
 
 
+def _kinked(temporal, periods=56, seed=0, amp=0.4, hold=4, modes=7):
+    """{s, Vx, m}: a surface pattern with the time dependence ``temporal(cycle)`` whose
+    wavenumber steps through 1 … ``modes`` every ``hold`` periods at a random phase (a
+    pattern that keeps no mode, e.g. one broken by kinks), on noise frozen per period."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(periods * P) / P
+    x = (np.arange(NX) + 0.5) * W / NX
+    cycle = np.floor(t).astype(int)
+    block = cycle // hold
+    n = 1 + np.arange(periods // hold + 1) % modes
+    phase = rng.uniform(0.0, 2 * np.pi, n.size)
+    shape = np.cos(2 * np.pi * n[block][:, None] * x[None, :] / W + phase[block][:, None])
+    s = amp * temporal(cycle)[:, None] * shape \
+        + 0.3 * np.repeat(rng.standard_normal((periods, NX)), P, axis=0)
+    return {"s": s, "Vx": rng.standard_normal(s.shape),
+            "m": 50 + 5 * np.repeat(rng.standard_normal((periods, NX)), P, axis=0)}, t
+
+
+@pytest.mark.parametrize("seed", range(3))
+@pytest.mark.parametrize("band, temporal, hold, modes, amp",
+                         [("f/2", _f2, 4, 7, 0.4), ("f/4", _f4, 6, 9, 0.5)])
+def test_band_pattern_without_a_locked_line_is_incoherent_not_none(band, temporal, hold,
+                                                                   modes, amp, seed):
+    """Issue 17 item 2: a pattern above its noise floor whose power is spread over seven
+    or nine wavenumbers, each kept for two or one and a half cycles of its band (no line
+    reaches the threshold), was "none"; it is "other"/"incoherent" in its band."""
+    c = classify(*_kinked(temporal, seed=seed, amp=amp, hold=hold, modes=modes), W, 0.15)
+    assert max(o.line for o in c.fields.values()) < c.threshold
+    assert (c.state, c.detail, c.band, c.deciding_field) == ("other", "incoherent", band, "s")
+    floor = c.floor_half if band == "f/2" else c.floor_quarter
+    assert c.amplitude.amplitude > 1.2 * floor.level
+    assert shown_state(pd.DataFrame({"wave_state": [c.state], "wave_detail": [c.detail]})
+                       ).iloc[0] == "incoherent"
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_noise_strong_in_part_of_the_period_reads_an_amplitude_at_its_floor(seed):
+    """Surface noise of 1.2 cm rms in a fifth of the period (the loose surface of a pile in
+    a long flight) and 0.1 cm elsewhere, fresh at every snapshot: the amplitude estimator
+    reads several millimetres of no pattern (its pick of the noisiest phase), the
+    period-permuted floor reads the same, and the run stays "none" (default Γ = 6.5: s
+    0.88 and 1.02 cm in the f/2 and f/4 bands, floors 0.35 ± 0.18 and 0.77 ± 0.36 cm)."""
+    rng = np.random.default_rng(200 + seed)
+    periods = 56
+    t = np.arange(periods * P) / P
+    phase = np.mod(t, 1.0)
+    sigma = 0.1 + 1.1 * (np.abs(phase - 0.6) < 0.1)
+    s = sigma[:, None] * rng.standard_normal((t.size, NX))
+    fields = {"s": s, "Vx": rng.standard_normal(s.shape), "m": 50 + rng.standard_normal(s.shape)}
+    c = classify(fields, t, W, 0.15)
+    assert c.state == "none"
+    for amp, floor in ((c.amplitude_half, c.floor_half), (c.amplitude_quarter, c.floor_quarter)):
+        assert amp.amplitude <= floor.level
+        assert 0.05 < floor.mean < 3 * max(amp.amplitude, 0.05)
+    again = classify(fields, t, W, 0.15)
+    assert (again.floor_half, again.floor_quarter) == (c.floor_half, c.floor_quarter)
+
+
+@pytest.mark.parametrize("amp", [0.15, 0.6])
+def test_a_locked_wave_stands_above_its_floor_which_scales_with_it(amp):
+    """The permutation spreads a real pattern's own power over the band too: a locked
+    wave's floor is about a tenth of its amplitude (level, with 3 σ, about a half), so a
+    floor is an upper bound on the noise's part wherever a pattern exists."""
+    c = classify(*_fields(_f2, 28, amp=amp), W, 0.05)
+    assert c.state == "f/2" and c.amplitude.amplitude > 1.5 * c.floor_half.level
+    assert 0.05 < c.floor_half.mean / c.amplitude.amplitude < 0.2
+
+
 def test_strobe_cube_needs_uniform_snapshots_and_enough_periods():
     t = np.arange(40 * P) / P
     cube, per = strobe_cube(np.zeros((t.size, NX)), t)
