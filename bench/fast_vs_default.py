@@ -85,12 +85,12 @@ def compare(fast: pd.DataFrame, default: pd.DataFrame,
             window: pd.DataFrame) -> pd.DataFrame:
     """One row per (Γ, observable) of the main system that both profiles ran."""
     rows = []
+    # an observable no run of the profile had (see same_window) is NaN
+    fast = fast.reindex(columns=[*fast.columns, *(n for n in OBSERVABLES if n not in fast)])
     for gamma in sorted(set(fast["Gamma"]) & set(default["Gamma"])):
         f, d = fast[fast["Gamma"] == gamma], default[default["Gamma"] == gamma]
         w = window[window["Gamma"] == gamma] if len(window) else window
         for name in OBSERVABLES:
-            if name not in f:  # no run of the profile had it (see same_window)
-                f = f.assign(**{name: np.nan})
             fv, dv = f[name].dropna(), d[name].dropna()
             sigma = float(dv.std(ddof=1))
             row = {"Gamma": gamma, "observable": name, "default_mean": dv.mean(),

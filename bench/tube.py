@@ -113,7 +113,7 @@ class Sizes:
 #: Seconds: one 10-disk depth, one seed, Γ = 2 and 4, the classifier's fewest periods
 #: (analysis.flight.MIN_PERIODS) after a 2-period transient, coarse bisections.
 SMOKE = Sizes(depths=(2,), seeds=(1,), gammas=(2.0, 4.0), transient=2, window=fl.MIN_PERIODS,
-              exact_step=0.5, tol=0.2, orbit_tol=0.4, orbit_landings=100)
+              exact_step=1.0, tol=0.2, orbit_tol=0.4, orbit_landings=100)
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,361 @@
+"""Every benchmark in smoke mode, through the entry point a user runs (issue 21, item 7).
+
+``bench/run_all --smoke DIR`` runs each script of its list as ``python bench/<name>.py
+--smoke --out DIR`` (tiny sizes, the benchmark's own code path), once for this module;
+fast_vs_default and reanalyse_profile, which need a finished profile, run through their
+``main(argv)`` on a tiny one built here the way the Snakefile builds it. Each test checks
+its script's exit status and that its tables have the expected columns and finite numbers,
+so a change that breaks a benchmark fails here instead of rotting until the next
+measurement. The smoke numbers themselves mean nothing.
+
+The full sizes are checked too, without the engine: every benchmark's configs at its
+measured sizes must pass the config's guards (the smoke sizes cannot show that a new guard
+refuses a measured run).
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+import yaml
+
+from analysis import pipeline, sweep
+from bench import (
+    analysis_speed,
+    bifurcation,
+    convergence,
+    cross_engine,
+    engine,
+    fast_vs_default,
+    reanalyse_profile,
+    savings,
+    scaling,
+    timestep,
+    tube,
+    waves_runs,
+)
+from decks import stages
+from granwave import formats
+from granwave.config import load_config
+from granwave.plan import points, relax_params, vibrate_params
+from granwave.runs import pile_dir, run_dir
+from granwave.scene import FRONT_PATH
+from tests.conftest import ROOT
+
+BENCH = ROOT / "bench"
+RESULTS = BENCH / "results"
+HAS_LIGGGHTS = shutil.which("liggghts") is not None
+#: bench/run_all's steps (its status labels), in order.
+RUN_ALL = ("engine", "analysis_speed", "savings", "bifurcation", "timestep", "cross_engine",
+           "scaling", "tube", "convergence_simulate", "convergence_analyse", "waves_runs")
+#: Steps that run LIGGGHTS.
+ON_LIGGGHTS = ("engine", "cross_engine")
+#: Scripts tested through main(argv) on the tiny profile, not through run_all.
+ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile")
+#: Owned elsewhere and without a smoke mode yet: only imported here.
+NO_SMOKE = ("waves_validation",)
+#: Helper modules (no entry point): imported here, used by the scripts above.
+HELPERS = ("common", "legacy_waves", "mda_reader")
+#: The stems of the measured results the smoke scripts could write.
+MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifurcation",
+            "bifurcation_gamma", "timestep", "timestep_front", "cross_engine", "scaling",
+            "tube", "convergence", "convergence_runs", "fast_vs_default")
+#: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
+PROFILE = {
+    "accuracy": 0.02, "seeds": [1],
+    "systems": {"main": {"W": 2.0, "N": 30, "Gamma": [2.0, 3.0], "f": [10.0]}},
+    "relax": {"steps": 100_000}, "vibrate": {"periods": 6},
+    "analysis": {"transient": 1, "min_steady_periods": 1, "n_collisions": 3},
+    "figures": {"system": "main", "U_t_gammas": [2.0, 3.0], "periods_shown": 6,
+                "spacetime_gamma": 3.0, "U_a_gammas": [2.0, 3.0], "c_t_gammas": [2.0, 3.0]},
+}
+
+
+@dataclass(frozen=True)
+class Smoke:
+    """One ``bench/run_all --smoke`` invocation: its folder, output and step statuses."""
+
+    out: Path
+    proc: subprocess.CompletedProcess
+    status: dict[str, int]
+
+    def ran(self, label: str) -> None:
+        """Assert that run_all's step ``label`` exited 0; the failure shows its log."""
+        if label in ON_LIGGGHTS and not HAS_LIGGGHTS:
+            pytest.skip("LIGGGHTS binary not found (apt-get install -y liggghts)")
+        log = self.out / "out" / "logs" / f"{label}.log"
+        tail = log.read_text(errors="replace")[-4000:] if log.exists() else self.proc.stderr
+        assert self.status.get(label) == 0, f"bench step {label} failed:\n{tail}"
+
+    def table(self, name: str, columns: set[str]) -> pd.DataFrame:
+        """``<out>/<name>.csv`` with at least ``columns``, and its .json and .md beside it."""
+        table = pd.read_csv(self.out / f"{name}.csv")
+        assert len(table), name
+        assert columns <= set(table.columns), columns - set(table.columns)
+        record = json.loads((self.out / f"{name}.json").read_text())
+        assert len(record["rows"]) == len(table) and "machine" in record
+        assert (self.out / f"{name}.md").read_text().startswith("# ")
+        return table
+
+
+def finite(values: object) -> bool:
+    """Whether ``values`` (a column, a row's cells, a number) are all finite numbers."""
+    arr = np.asarray(values, dtype=float)
+    return arr.size > 0 and bool(np.isfinite(arr).all())
+
+
+def _stamps() -> dict[str, int]:
+    """The modification times of the measured results and the timestep front."""
+    files = [p for p in RESULTS.iterdir() if p.name.split(".")[0] in MEASURED]
+    return {str(p): p.stat().st_mtime_ns for p in [*files, FRONT_PATH]}
+
+
+@pytest.fixture(scope="module")
+def smoke(tmp_path_factory) -> Smoke:
+    out = tmp_path_factory.mktemp("bench_smoke")
+    before = _stamps()
+    proc = subprocess.run([str(BENCH / "run_all"), "--smoke", str(out)], cwd=ROOT,
+                          env={**os.environ, "PYTHON": sys.executable}, capture_output=True,
+                          text=True, timeout=1200, check=False)
+    assert _stamps() == before, "a smoke run wrote into bench/results or the package data"
+    lines = (out / "out" / "logs" / "status").read_text().split("\n")
+    status = {w[0]: int(w[1]) for w in (line.split() for line in lines) if w}
+    return Smoke(out, proc, status)
+
+
+@pytest.fixture(scope="module")
+def profile(tmp_path_factory) -> Path:
+    """A tiny finished profile (its folder: config.yaml, results/), built by the stages the
+    Snakefile calls, in its order."""
+    work = tmp_path_factory.mktemp("tiny_profile")
+    (work / "config.yaml").write_text(yaml.safe_dump(PROFILE))
+    cfg = load_config(PROFILE)
+    results = work / "results"
+    pts = points(cfg)
+    for system, seed in sorted({(pt.system, pt.seed) for pt in pts}):
+        pile = pile_dir(results, system, seed)
+        pile.mkdir(parents=True)
+        params = relax_params(cfg, system, seed)
+        stages.pack(params, pile / formats.PACK_DATA, pile / formats.PACK_META)
+        stages.relax(params, pile / formats.PACK_DATA, pile / formats.RELAX_DIR)
+    observables = []
+    for pt in pts:
+        run = run_dir(results, pt.system, pt.seed, pt.key)
+        restart = pile_dir(results, pt.system, pt.seed) / formats.RELAX_DIR
+        stages.vibrate(vibrate_params(cfg, pt), restart / formats.RELAX_RESTART, run)
+        pipeline.analyse_run(run, cfg["analysis"])
+        observables.append(run / formats.OBSERVABLES)
+    sweep.aggregate(observables, *[results / t for t in reanalyse_profile.TABLES])
+    return work
+
+
+# ---------------------------------------------------------------- coverage
+
+
+def _scripts() -> set[str]:
+    """The bench modules a user runs (those with a ``__main__`` block)."""
+    return {p.stem for p in BENCH.glob("*.py") if '__name__ == "__main__"' in p.read_text()}
+
+
+def test_every_benchmark_script_has_a_smoke_test():
+    """A new bench script without a smoke test (or a renamed one) fails here."""
+    tested = {label.split("_simulate")[0].split("_analyse")[0] for label in RUN_ALL}
+    assert _scripts() == tested | set(ON_A_PROFILE) | set(NO_SMOKE)
+    assert {p.stem for p in BENCH.glob("*.py")} == _scripts() | set(HELPERS) | {"__init__"}
+
+
+@pytest.mark.parametrize("name", sorted({*HELPERS, *NO_SMOKE}))
+def test_helper_and_unsmoked_modules_import(name):
+    importlib.import_module(f"bench.{name}")
+
+
+def test_run_all_ran_its_whole_list(smoke):
+    """Every step of run_all's list ran (each one's own test checks its outputs)."""
+    assert tuple(smoke.status) == RUN_ALL, smoke.proc.stdout[-2000:]
+    assert smoke.proc.returncode == (0 if all(v == 0 for v in smoke.status.values()) else 1)
+
+
+def test_full_sizes_are_valid_configs():
+    """Each benchmark's configs at its measured sizes pass the config's guards (no
+    engine): a guard added later that refuses a measured run fails here, not after an
+    hour of benchmark."""
+    analysis_speed.scene_cfg()
+    savings.scene_cfgs(savings.Sizes())
+    bif = bifurcation.Sizes()
+    for _, system, periods in bif.scenes:
+        bifurcation.scene_cfg(bif, system, periods)
+    ts = timestep.Sizes()
+    for dt in ts.dts:
+        timestep.collision_config(dt)
+        timestep.single_config(dt, ts)
+        timestep.main_config(dt, ts)
+    ce = cross_engine.Sizes()
+    sc = scaling.Sizes()
+    for name in cross_engine.ENGINES:
+        ce.single_cfg(name)
+        ce.main_cfg(name)
+        for spec in engine.SCENES.values():
+            engine.scene_params(spec, name, 100_000)
+    for width, n in sc.sizes:
+        for ranks in (1, 2):
+            scaling.cfg_for(width, n, sc, ranks)
+    for depth in tube.DEPTHS:
+        for walls in tube.WALLS:
+            tube.config(tube.Scene(depth, walls), tube.GAMMAS, tube.Sizes())
+    convergence.config()
+    waves_runs.config()
+
+
+# ---------------------------------------------------------------- run_all's steps
+
+
+@pytest.mark.slow
+def test_engine_smoke(smoke):
+    smoke.ran("engine")
+    t = smoke.table("engine", {"scene", "engine", "variant", "steps", "loop_s", "wall_s",
+                               "cpu_s", "steps_per_s", "loop_over_bare", "wall_over_bare",
+                               "cpu_over_bare"})
+    assert set(t["scene"]) == {"main", "tube", "single"}
+    assert set(t["engine"]) == {"lammps", "liggghts"}
+    assert {"bare", "deck", "deck before", "deck − series", "deck, lmp wrapper"} <= set(
+        t["variant"])
+    assert finite(t[["steps", "loop_s", "wall_s", "cpu_s", "steps_per_s", "loop_over_bare"]])
+    agreement = json.loads((smoke.out / "engine.json").read_text())["series_agreement"]
+    assert finite(list(agreement.values()))
+
+
+@pytest.mark.slow
+def test_analysis_speed_smoke(smoke):
+    smoke.ran("analysis_speed")
+    t = smoke.table("analysis_speed", {"atoms", "steps", "frames", "dump_bytes",
+                                       "simulation_s", "reader_direct_s",
+                                       "reader_mdanalysis_s", "analysis_s"})
+    assert finite(t.to_numpy()) and t["frames"].iloc[0] > 1
+
+
+@pytest.mark.slow
+def test_savings_smoke(smoke):
+    smoke.ran("savings")
+    t = smoke.table("savings", {"saving", "cheap_s", "costly_s", "factor"})
+    # the dump saving comes from engine.csv, written beside it by the engine step
+    assert len(t) == 4 and finite(t[["cheap_s", "costly_s", "factor"]])
+
+
+@pytest.mark.slow
+def test_bifurcation_smoke(smoke):
+    smoke.ran("bifurcation")
+    t = smoke.table("bifurcation", {"model", "Gamma", "interval"})
+    assert {"exact ball", "single disk", "narrow tube"} <= set(t["model"])
+    assert finite(t["interval"])
+    first = pd.read_csv(smoke.out / "bifurcation_gamma.csv")
+    assert {"model", "first_doubling_Gamma", "reference", "resolution"} <= set(first.columns)
+    assert finite(first.loc[first["model"].str.startswith("exact"), "first_doubling_Gamma"])
+    assert (smoke.out / "bifurcation.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_timestep_smoke_and_reanalyse(smoke, tmp_path):
+    smoke.ran("timestep")
+    t = smoke.table("timestep", {"dt", "e_pp", "e_pw", "long_flight", "doubling_gamma",
+                                 "wall_per_period_s", "max_rel_err", "stable",
+                                 "main_within_noise"})
+    assert t["stable"].all() and finite(t[["dt", "e_pp", "e_pw", "wall_per_period_s",
+                                           "max_rel_err"]])
+    front = pd.read_csv(smoke.out / "timestep_front.csv")
+    assert {"dt", "wall_per_period_s", "max_rel_err", "speedup"} <= set(front.columns)
+    # --reanalyse rebuilds the same front from the measured columns alone
+    shutil.copy(smoke.out / "timestep.csv", tmp_path / "timestep.csv")
+    assert timestep.main(["--smoke", "--out", str(tmp_path), "--reanalyse"]) == 0
+    pd.testing.assert_frame_equal(pd.read_csv(tmp_path / "timestep_front.csv"), front)
+
+
+@pytest.mark.slow
+def test_cross_engine_smoke(smoke):
+    smoke.ran("cross_engine")
+    t = smoke.table("cross_engine", {"quantity", "engine", "value", "reference"})
+    assert set(t["engine"]) == {"lammps", "liggghts"}
+    contact = t[t["quantity"].isin(["e_pp", "e_pw", "sliding deceleration (cm/s²)"])]
+    assert len(contact) == 6 and finite(contact[["value", "reference"]])
+
+
+@pytest.mark.slow
+def test_scaling_smoke(smoke):
+    smoke.ran("scaling")
+    t = smoke.table("scaling", {"N", "ranks", "steps", "engine_wall_s", "particle_step_s",
+                                "steps_per_s"})
+    assert set(t["ranks"]) == {1, 2} and finite(t.to_numpy())
+    record = json.loads((smoke.out / "scaling.json").read_text())
+    assert finite([record["fan_out"], *(p["hours"] for p in record["projections"])])
+
+
+@pytest.mark.slow
+def test_tube_smoke(smoke):
+    smoke.ran("tube")
+    t = smoke.table("tube", {"depth", "walls", "seed", "N", "Gamma", "failed", "class",
+                             "wall_s", "steps", "lag1", "landings_per_period"})
+    assert set(t["walls"]) == {"frictional", "periodic"}
+    assert (t["class"] != "failed").all() and finite(t[["wall_s", "steps"]])
+    record = json.loads((smoke.out / "tube.json").read_text())
+    assert finite([v for b in record["bifurcations"].values() for v in b.values()])
+
+
+@pytest.mark.slow
+def test_convergence_smoke(smoke):
+    smoke.ran("convergence_simulate")
+    smoke.ran("convergence_analyse")
+    first, mid, last = convergence.SMOKE.cuts
+    t = smoke.table("convergence", {"Gamma", "observable", f"mean_{first}", f"mean_{mid}",
+                                    f"mean_{last}", f"std_{last}", f"change_{mid}_{last}",
+                                    "converged"})
+    assert set(t["observable"]) == set(convergence.OBSERVABLES)
+    assert set(t["converged"].fillna("n/a")) <= {"yes", "no", "n/a"}  # read_csv: n/a is NaN
+    core = t[t["observable"].isin(["peak_U", "collision_velocity"])]
+    assert finite(core[[f"mean_{last}", f"std_{last}"]])
+    runs = pd.read_csv(smoke.out / "convergence_runs.csv")
+    size = convergence.SMOKE
+    assert len(runs) == len(size.seeds) * len(size.gammas) * len(size.cuts)
+
+
+@pytest.mark.slow
+def test_waves_runs_smoke(smoke):
+    smoke.ran("waves_runs")
+    for gamma in waves_runs.GAMMAS:
+        run = smoke.out / "out" / "waves" / "main" / "seed1" / f"G{gamma:g}_f10"
+        summary = json.loads((run / formats.SUMMARY).read_text())
+        assert summary["steps"] > 0 and finite(summary["engine_wall_s"])
+        assert (run / formats.SERIES).stat().st_size > 0
+
+
+# ---------------------------------------------------------------- on the tiny profile
+
+
+@pytest.mark.slow
+def test_fast_vs_default_smoke(smoke, profile):
+    """The tiny profile as "fast", the convergence smoke's seeds as the default."""
+    smoke.ran("convergence_analyse")
+    argv = ["--smoke", "--out", str(smoke.out), "--fast-config", str(profile / "config.yaml"),
+            str(profile / "results" / "aggregate.csv")]
+    assert fast_vs_default.main(argv) == 0
+    t = smoke.table("fast_vs_default", {"Gamma", "observable", "default_mean", "std",
+                                        "fast_mean", "dev_max", "bias_t", "same_window_mean"})
+    assert set(t["observable"]) == set(fast_vs_default.OBSERVABLES)
+    core = t[t["observable"].isin(["peak_U", "collision_velocity"])]
+    assert finite(core[["default_mean", "std", "fast_mean", "dev_max", "same_window_mean"]])
+
+
+@pytest.mark.slow
+def test_reanalyse_profile_smoke(profile, tmp_path, capsys):
+    """Analysing the profile again with this tree's code reproduces every file."""
+    assert reanalyse_profile.main([str(profile / "results"), str(tmp_path / "again")]) == 0
+    printed = capsys.readouterr().out
+    assert printed.count(": identical") == len(reanalyse_profile.TABLES), printed
