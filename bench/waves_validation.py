@@ -615,13 +615,14 @@ def main(argv: list[str]) -> None:
             g = tab["Gamma"].to_numpy()
             amp = tab[f"amplitude_{band}"].to_numpy()
             spr = tab[f"amplitude_{band}_spread"].to_numpy()
-            try:
-                fit = fit_onset(g, amp, spr)
+            blocks = tab["amplitude_blocks"].to_numpy(float)
+            try:  # σ(A) = spread/√blocks, as analysis.sweep.onsets fits
+                fit = fit_onset(g, amp, spr, blocks=blocks)
                 real_onset[band] = fit.__dict__
             except ValueError as err:
                 fit, real_onset[band] = None, str(err)
             onset_figure(g, amp, spr, fit, f"surface {band}-band amplitude, f = 10 Hz",
-                         RESULTS / f"waves_onset_{band}.png")
+                         RESULTS / f"waves_onset_{band}.png", blocks)
     pd.DataFrame(planted_rows + real + analysed).to_csv(RESULTS / "waves_validation.csv",
                                                         index=False)
     (RESULTS / "waves_validation.json").write_text(json.dumps({
