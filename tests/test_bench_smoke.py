@@ -37,6 +37,7 @@ from bench import (
     cross_engine,
     engine,
     fast_vs_default,
+    multistability,
     reanalyse_profile,
     savings,
     scaling,
@@ -62,6 +63,9 @@ RUN_ALL = ("engine", "analysis_speed", "savings", "bifurcation", "timestep", "cr
 ON_LIGGGHTS = ("engine", "cross_engine")
 #: Scripts tested through main(argv) on the tiny profile, not through run_all.
 ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile")
+#: Scripts that read a finished profile and whose --smoke plants their own input: tested
+#: through main(argv).
+PLANTED = ("multistability",)
 #: Owned elsewhere and without a smoke mode yet: only imported here.
 NO_SMOKE = ("waves_validation",)
 #: Helper modules (no entry point): imported here, used by the scripts above.
@@ -98,14 +102,20 @@ class Smoke:
         assert self.status.get(label) == 0, f"bench step {label} failed:\n{tail}"
 
     def table(self, name: str, columns: set[str]) -> pd.DataFrame:
-        """``<out>/<name>.csv`` with at least ``columns``, and its .json and .md beside it."""
-        table = pd.read_csv(self.out / f"{name}.csv")
-        assert len(table), name
-        assert columns <= set(table.columns), columns - set(table.columns)
-        record = json.loads((self.out / f"{name}.json").read_text())
-        assert len(record["rows"]) == len(table) and "machine" in record
-        assert (self.out / f"{name}.md").read_text().startswith("# ")
-        return table
+        """:func:`read_table` of this run's folder."""
+        return read_table(self.out, name, columns)
+
+
+def read_table(out: Path, name: str, columns: set[str]) -> pd.DataFrame:
+    """``<out>/<name>.csv``, checked to have rows and at least ``columns``, with its .json
+    (the same rows, the machine) and .md (a titled summary) beside it."""
+    table = pd.read_csv(out / f"{name}.csv")
+    assert len(table), name
+    assert columns <= set(table.columns), columns - set(table.columns)
+    record = json.loads((out / f"{name}.json").read_text())
+    assert len(record["rows"]) == len(table) and "machine" in record
+    assert (out / f"{name}.md").read_text().startswith("# ")
+    return table
 
 
 def finite(values: object) -> bool:
@@ -170,7 +180,7 @@ def _scripts() -> set[str]:
 def test_every_benchmark_script_has_a_smoke_test():
     """A new bench script without a smoke test (or a renamed one) fails here."""
     tested = {label.split("_simulate")[0].split("_analyse")[0] for label in RUN_ALL}
-    assert _scripts() == tested | set(ON_A_PROFILE) | set(NO_SMOKE)
+    assert _scripts() == tested | set(ON_A_PROFILE) | set(PLANTED) | set(NO_SMOKE)
     assert {p.stem for p in BENCH.glob("*.py")} == _scripts() | set(HELPERS) | {"__init__"}
 
 
@@ -359,3 +369,14 @@ def test_reanalyse_profile_smoke(profile, tmp_path, capsys):
     assert reanalyse_profile.main([str(profile / "results"), str(tmp_path / "again")]) == 0
     printed = capsys.readouterr().out
     assert printed.count(": identical") == len(reanalyse_profile.TABLES), printed
+
+
+# ---------------------------------------------------------------- on planted input
+
+
+def test_multistability_smoke(tmp_path):
+    """Its --smoke classifies two planted runs (an f/2 pattern and noise)."""
+    assert multistability.main(["--smoke", "--out", str(tmp_path)]) in (None, 0)
+    t = read_table(tmp_path, "multistability", {"Gamma", "seed", "part", "periods", "state"})
+    assert set(t["part"]) == set(multistability.PARTS) and set(t["seed"]) == {1, 2}
+    assert finite(t["periods"])
