@@ -31,6 +31,7 @@ from __future__ import annotations
 
 import json
 import sys
+import tempfile
 import time
 import zlib
 from pathlib import Path
@@ -579,16 +580,24 @@ def main(argv: list[str]) -> None:
     """``--trials N`` (false positives, default 1000), ``--cal-trials N`` (calibration,
     2000), ``--reuse-noise`` (both from bench/out/waves when there), ``--fields DIR ...``
     (folders analysed by analysis.pipeline: roughness and states from their fields.npz),
-    else run folders (dumps) as before."""
+    else run folders (dumps) as before. ``--smoke [--out DIR]``: the same code with a
+    handful of trials and no real runs, into DIR or a fresh temporary folder."""
+    global RESULTS
+    smoke = "--smoke" in argv
+    if smoke or "--out" in argv:
+        RESULTS = (Path(argv[argv.index("--out") + 1]) if "--out" in argv
+                   else Path(tempfile.mkdtemp(prefix="granwave_smoke_")))
+        argv = [a for i, a in enumerate(argv) if a not in ("--smoke", "--out")
+                and (i == 0 or argv[i - 1] != "--out")]
     RESULTS.mkdir(parents=True, exist_ok=True)
-    trials = _option(argv, "--trials", 1000)
-    cal_trials = _option(argv, "--cal-trials", 2000)
+    trials = _option(argv, "--trials", 10 if smoke else 1000)
+    cal_trials = _option(argv, "--cal-trials", 10 if smoke else 2000)
     reuse = "--reuse-noise" in argv
     fields_at = argv.index("--fields") + 1 if "--fields" in argv else len(argv)
     analysed_dirs = [Path(a) for a in argv[fields_at:] if not a.startswith("--")]
     dirs = [Path(a) for i, a in enumerate(argv[:fields_at]) if not a.startswith("--")
             and not a.isdigit() and argv[i - 1] not in ("--trials", "--cal-trials")]
-    out = HERE / "out" / "waves"
+    out = RESULTS / "out" if smoke else HERE / "out" / "waves"
     # one generator per part, so that a reused part leaves the others as they were
     cal = _cached(out / f"calibration_{cal_trials}.json", reuse,
                   lambda: dict(zip(("rows", "proposed"), calibrate(cal_trials, 20261213),
@@ -600,14 +609,14 @@ def main(argv: list[str]) -> None:
     fp = _cached(out / f"false_positives_{trials}.json", reuse,
                  lambda: false_positives(trials, np.random.default_rng(20261214)))
     rng = np.random.default_rng(20261215)
-    equal = equal_mean_square(rng)
-    amps = noise_amplitudes(rng)
+    equal = equal_mean_square(rng, seeds=1 if smoke else 6)
+    amps = noise_amplitudes(rng, seeds=2 if smoke else 20)
     planted_rows = planted_cases(rng)
-    onset = onset_synthetic(rng)
+    onset = onset_synthetic(rng, trials=10 if smoke else 200)
     print(onset, flush=True)
     analysed = analysed_runs(analysed_dirs)
     rough = roughness(analysed_dirs)
-    real = real_runs(dirs or ([] if analysed_dirs else default_dirs()))
+    real = real_runs(dirs or ([] if analysed_dirs or smoke else default_dirs()))
     real_onset = {}
     if real:
         tab = pd.DataFrame(real)

@@ -44,6 +44,7 @@ from bench import (
     timestep,
     tube,
     waves_runs,
+    waves_validation,
 )
 from decks import stages
 from granwave import formats
@@ -65,9 +66,9 @@ ON_LIGGGHTS = ("engine", "cross_engine")
 ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile")
 #: Scripts that read a finished profile and whose --smoke plants their own input: tested
 #: through main(argv).
-PLANTED = ("multistability",)
-#: Owned elsewhere and without a smoke mode yet: only imported here.
-NO_SMOKE = ("waves_validation",)
+PLANTED = ("multistability", "waves_validation")
+#: Scripts without a smoke mode: only imported here.
+NO_SMOKE: tuple[str, ...] = ()
 #: Helper modules (no entry point): imported here, used by the scripts above.
 HELPERS = ("common", "legacy_waves", "mda_reader")
 #: The stems of the measured results the smoke scripts could write.
@@ -380,3 +381,14 @@ def test_multistability_smoke(tmp_path):
     t = read_table(tmp_path, "multistability", {"Gamma", "seed", "part", "periods", "state"})
     assert set(t["part"]) == set(multistability.PARTS) and set(t["seed"]) == {1, 2}
     assert finite(t["periods"])
+
+
+def test_waves_validation_smoke(tmp_path):
+    """Its --smoke calibrates and checks on a handful of noise trials and classifies its
+    planted cases, every one as expected."""
+    waves_validation.main(["--smoke", "--out", str(tmp_path)])
+    t = pd.read_csv(tmp_path / "waves_validation.csv")
+    planted = t[t["kind"] == "planted"]
+    assert len(planted) >= 10 and (planted["state"] == planted["expected"]).all()
+    assert finite(planted["amplitude"])
+    assert (tmp_path / "waves_validation.md").read_text().startswith("# ")
