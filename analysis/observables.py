@@ -27,9 +27,11 @@ import pandas as pd
 
 from analysis import events as ev
 from analysis import flight as fl
+from analysis import impact as im
+from analysis import reversal as rv
 from analysis import waves
 from analysis.context import FrameStep, RunContext
-from analysis.fields import FIELD_NAMES, bin_edges
+from analysis.fields import FIELD_NAMES, bin_edges, periodic_derivative
 from analysis.readers import Frame
 from analysis.stats import (
     VelocityAutocorrelation,
@@ -43,7 +45,7 @@ from analysis.stats import (
     half_life,
     pearson,
 )
-from granwave.formats import C_T, FIELDS, FLIGHTS, R_DELAY, R_TABLE, U_A, U_P
+from granwave.formats import C_T, FIELDS, FLIGHTS, IMPACT, R_DELAY, R_TABLE, REVERSAL, U_A, U_P
 
 #: Fewer bins than this make the field correlations meaningless (the narrow tube has
 #: 2–3): they are then NaN; the wave state needs waves.MIN_BINS, else "undetermined".
@@ -493,7 +495,143 @@ class Fields(Observable):
                                          "n_steady_snapshots": int(np.sum(ctx.in_steady))})
 
 
+def _landing_pairs(ctx: RunContext) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The steady landings with both a t_b and a t_a snapshot: their positions among
+    ``ctx.chosen`` and their t_b, t_a snapshot indices; none where fewer than
+    ``analysis.n_collisions``."""
+    ok = (ctx.idx_b >= 0) & (ctx.idx_a < len(ctx.snapshots.steps))
+    keep = np.nonzero(ok)[0] if ok.sum() >= ctx.opts["n_collisions"] else np.array([], int)
+    return keep, ctx.idx_b[keep], ctx.idx_a[keep]
+
+
+class Reversal(Observable):
+    """The reversal at impact (:mod:`analysis.reversal`): per disk across each steady
+    landing (t_b → t_a), the fraction whose v_x changes sign, by height in the pile and by
+    the slope at t_b (``reversal.csv``); and r(V_x) and r(∂xV_y) split into the part that
+    alternates from landing to landing (the f/2 standing wave's sign change) and the rest
+    (scalars ``rev_*``). Per frame, each disk's v_x (cm/s), x bin and height above its
+    bin's lowest disk (cm)."""
+
+    files = (REVERSAL,)
+
+    def prepare(self, params: dict[str, Any], opts: dict[str, Any]) -> FrameStep:
+        self._width = params["W"]
+        self._n_bins, self._dx = bin_edges(params["W"], opts["bin_width"])
+        self._diameter = 2.0 * params["particles"]["radius_mean"]
+        self._frames: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+        return self._frame
+
+    def _frame(self, fr: Frame, fields: Mapping[str, np.ndarray]) -> None:
+        b, height = rv.column_heights(fr.x, fr.y, self._width, self._n_bins)
+        self._frames.append((fr.vx.astype(np.float32), b.astype(np.int32),
+                             height.astype(np.float32)))  # float32: 2401 frames in memory
+
+    def _crossing(self, ctx: RunContext, b: int, a: int) -> rv.Crossing:
+        f = ctx.snapshots.fields
+        (vb, bins_b, height), (va, bins_a, _) = self._frames[b], self._frames[a]
+        return rv.Crossing(vb, va, vb - f["Vx"][b][bins_b], va - f["Vx"][a][bins_a], height,
+                           periodic_derivative(f["s"][b], self._dx)[bins_b],
+                           f["dh"][b][bins_b])
+
+    def conclude(self, ctx: RunContext) -> Result:
+        _, idx_b, idx_a = _landing_pairs(ctx)
+        spatial = self._n_bins >= MIN_BINS
+        crossings = [self._crossing(ctx, b, a) for b, a in zip(idx_b, idx_a, strict=True)]
+        table = pd.DataFrame(rv.disk_rows(crossings, self._diameter, spatial),
+                             columns=REVERSAL_COLUMNS)
+        every = table[table["kind"] == "all"]
+        obs: dict[str, Any] = {"rev_n_landings": len(crossings)}
+        for name in ("fraction", "fraction_fluct", "downhill", "r_disk"):
+            for suffix in ("", "_err"):
+                obs[f"rev_{name}{suffix}"] = (float(every[name + suffix].iloc[0])
+                                              if len(every) else np.nan)
+        pattern = (rv.pattern_table(ctx.snapshots.fields, idx_b, idx_a,
+                                    ctx.params["steps_per_period"] / ctx.params["dump_every"],
+                                    self._dx)
+                   if spatial else np.full((0, len(rv.PATTERN)), np.nan))
+        obs.update({f"rev_{k}": v for k, v in rv.pattern_scalars(pattern).items()})
+        return Result({REVERSAL: table}, obs)
+
+
+#: Columns of ``reversal.csv`` (:func:`analysis.reversal.disk_rows`).
+REVERSAL_COLUMNS = ("kind", "group", "lo", "hi", "centre", "n", "n_landings", "fraction",
+                    "fraction_err", "fraction_fluct", "fraction_fluct_err", "downhill",
+                    "downhill_err", "r_disk", "r_disk_err")
+
+
+class Impact(Observable):
+    """Peak U against what could set it (:mod:`analysis.impact`), per steady landing
+    (``impact.csv``; velocities / v0, impulses / (M v0), times / T, slopes
+    dimensionless): the collision velocity, the plate's impulse over the kick and the
+    contact, the surface's rms slope, the rms of the V_y and V_x patterns at t_b and U
+    before; scalars ``impact_*``: r of peak U with each and the standardised fit, with
+    block bootstrap errors. Per frame, the landing layer's mean v_y (cm/s), as
+    :class:`Collisions`."""
+
+    files = (IMPACT,)
+
+    def prepare(self, params: dict[str, Any], opts: dict[str, Any]) -> FrameStep:
+        self._width, self._bin_width = params["W"], opts["bin_width"]
+        self._n_bins, self._dx = bin_edges(params["W"], opts["bin_width"])
+        self._depth = 4.0 * params["particles"]["radius_mean"]  # two mean diameters
+        self._bottom_vy: list[float] = []
+        return self._frame
+
+    def _frame(self, fr: Frame, fields: Mapping[str, np.ndarray]) -> None:
+        self._bottom_vy.append(ev.bottom_layer_vy(fr.x, fr.y, fr.vy, fr.mass, self._width,
+                                                  self._bin_width, self._depth))
+
+    def _table(self, ctx: RunContext, keep: np.ndarray, idx_b: np.ndarray) -> pd.DataFrame:
+        t, p, period, v0 = ctx.t, ctx.series["p"], ctx.period, ctx.v0
+        chosen = [ctx.chosen[k] for k in keep]
+        stops = [ctx.next_start[k] for k in keep]
+        rows = pd.DataFrame([im.landing_row(t, p, ctx.u, c.start, c.peak, c.u_peak, stop,
+                                            ev.FLIGHT_FRACTION * ctx.weight)
+                             for c, stop in zip(chosen, stops, strict=True)],
+                            columns=["peak_U", "U_before", "impulse_kick", "impulse_contact",
+                                     "contact"])
+        starts = np.array([c.start for c in chosen], int)
+        spatial = self._n_bins >= MIN_BINS
+        f = ctx.snapshots.fields
+        table = pd.DataFrame({
+            "t_over_T": t[[c.peak for c in chosen]] / period,
+            "peak_U": rows["peak_U"], "U_before": rows["U_before"],
+            "collision_velocity": ev.collision_velocity(
+                t[starts], ctx.snapshots.steps[idx_b] * ctx.params["timestep"],
+                np.array(self._bottom_vy)[idx_b], ctx.series["v_plate"][starts],
+                ctx.params["gravity"]) / v0 if len(chosen) else [],
+            "impulse_kick": rows["impulse_kick"] / (ctx.snapshots.mass * v0),
+            "impulse_contact": rows["impulse_contact"] / (ctx.snapshots.mass * v0),
+            "contact_over_T": rows["contact"] / period,
+            "slope_s_rms": [im.rms_slope(f["s"][b], self._dx) if spatial else np.nan
+                            for b in idx_b],
+            "slope_h_rms": [im.rms_slope(f["h"][b], self._dx) if spatial else np.nan
+                            for b in idx_b],
+            "Vy_spread": [im.rms_pattern(f["Vy"][b]) / v0 if spatial else np.nan
+                          for b in idx_b],
+            "Vx_rms_before": [im.rms_pattern(f["Vx"][b]) / v0 if spatial else np.nan
+                              for b in idx_b]})
+        table["v_slope"] = table["collision_velocity"] * table["slope_s_rms"]
+        return table
+
+    def conclude(self, ctx: RunContext) -> Result:
+        keep, idx_b, _ = _landing_pairs(ctx)
+        table = self._table(ctx, keep, idx_b)
+        x = table[list(im.PREDICTORS)].to_numpy(float)
+        scalars = (im.impact_scalars(table["peak_U"].to_numpy(float), x, im.PREDICTORS)
+                   if len(table) else {})
+        obs: dict[str, Any] = {"impact_n_landings": len(table)}
+        for name in im.PREDICTORS:
+            obs[f"impact_{name}_mean"] = float(table[name].mean()) if len(table) else np.nan
+            for suffix in ("", "_err"):
+                obs[f"impact_r_{name}{suffix}"] = scalars.get(f"r_{name}{suffix}", np.nan)
+        for name in (*(f"beta_{n}" for n in im.FIT), "r2"):
+            for suffix in ("", "_err"):
+                obs[f"impact_{name}{suffix}"] = scalars.get(f"{name}{suffix}", np.nan)
+        return Result({IMPACT: table}, obs)
+
+
 #: The per-run observables, in the order their scalars enter observables.json.
 OBSERVABLES: tuple[type[Observable], ...] = (
     RunSummary, Collisions, Decay, Correlations, Autocorrelation, Waves, Flights, PileMotion,
-    Fields)
+    Fields, Reversal, Impact)

@@ -30,6 +30,9 @@ OBSERVABLES, U_P, U_A, C_T, FIELDS, R_TABLE, FLIGHTS = (
     "observables.json", "U_p.csv", "U_a.csv", "c_t.csv", "fields.npz", "r_table.csv",
     "flights.csv")
 R_DELAY = "r_delay.csv"  # r against the delay of t_a after the U peak (analysis/observables.py)
+#: Per disk across each steady landing, by height and slope (analysis/reversal.py), and per
+#: steady landing, peak U against what could set it (analysis/impact.py).
+REVERSAL, IMPACT = "reversal.csv", "impact.csv"
 
 
 def write_json(path: Path, payload: dict[str, Any]) -> None:

@@ -52,7 +52,7 @@ def test_run_outputs_are_the_declared_files():
     assert RUN_OUTPUTS == run_outputs(OBSERVABLES)
     assert set(RUN_OUTPUTS) == {formats.OBSERVABLES, formats.U_P, formats.U_A, formats.C_T,
                                 formats.FIELDS, formats.R_TABLE, formats.R_DELAY,
-                                formats.FLIGHTS}
+                                formats.FLIGHTS, formats.REVERSAL, formats.IMPACT}
     assert RUN_OUTPUTS[0] == formats.OBSERVABLES  # the Snakefile's output[0]
     assert run_outputs(WITH_IT) == (*RUN_OUTPUTS, "steady_frames.csv")
 
