@@ -19,6 +19,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import pandas as pd  # noqa: E402
 
 from analysis import figures as rf  # noqa: E402
+from analysis import landing_figures as lf  # noqa: E402
 from analysis import sweep_figures as sf  # noqa: E402
 from analysis.fields import bin_edges  # noqa: E402
 from analysis.observables import MIN_BINS  # noqa: E402
@@ -37,6 +38,8 @@ FIGURES: dict[str, Callable[[Path, dict[str, Any], pd.DataFrame], plt.Figure]] =
     "fig10_dispersion": sf.fig_dispersion,
     "fig11_wave_states": sf.fig_wave_states,
     "fig12_tube_flights": sf.fig_tube,
+    "fig13_reversal": lf.fig_reversal,
+    "fig14_peak_U_impact": lf.fig_impact,
 }
 
 

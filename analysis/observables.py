@@ -621,8 +621,9 @@ class Impact(Observable):
         scalars = (im.impact_scalars(table["peak_U"].to_numpy(float), x, im.PREDICTORS)
                    if len(table) else {})
         obs: dict[str, Any] = {"impact_n_landings": len(table)}
-        for name in im.PREDICTORS:
+        for name in ("peak_U", *im.PREDICTORS):
             obs[f"impact_{name}_mean"] = float(table[name].mean()) if len(table) else np.nan
+        for name in im.PREDICTORS:
             for suffix in ("", "_err"):
                 obs[f"impact_r_{name}{suffix}"] = scalars.get(f"r_{name}{suffix}", np.nan)
         for name in (*(f"beta_{n}" for n in im.FIT), "r2"):

@@ -37,6 +37,7 @@ from bench import (
     cross_engine,
     engine,
     fast_vs_default,
+    landings,
     multistability,
     reanalyse_profile,
     savings,
@@ -66,7 +67,7 @@ ON_LIGGGHTS = ("engine", "cross_engine")
 ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile")
 #: Scripts that read a finished profile and whose --smoke plants their own input: tested
 #: through main(argv).
-PLANTED = ("multistability", "waves_validation")
+PLANTED = ("multistability", "waves_validation", "landings")
 #: Scripts without a smoke mode: only imported here.
 NO_SMOKE: tuple[str, ...] = ()
 #: Helper modules (no entry point): imported here, used by the scripts above.
@@ -381,6 +382,18 @@ def test_multistability_smoke(tmp_path):
     t = read_table(tmp_path, "multistability", {"Gamma", "seed", "part", "periods", "state"})
     assert set(t["part"]) == set(multistability.PARTS) and set(t["seed"]) == {1, 2}
     assert finite(t["periods"])
+
+
+def test_landings_smoke(tmp_path):
+    """Its --smoke measures the reversal and peak U on two planted runs whose V_x pattern
+    flips at each landing and alternates from period to period, and draws both figures."""
+    landings.main(["--smoke", "--out", str(tmp_path)])
+    rev = read_table(tmp_path, "reversal", {"Gamma", "rev_fraction", "rev_r_Vx_alt"})
+    assert np.allclose(rev["rev_r_Vx_alt"], -1) and np.allclose(rev["rev_r_Vx_lag1"], -1)
+    imp = read_table(tmp_path, "impact", {"Gamma", "impact_r_collision_velocity"})
+    assert finite(imp["impact_collision_velocity_mean"]) and finite(rev["rev_fraction"])
+    assert (tmp_path / "reversal.png").stat().st_size > 10_000
+    assert (tmp_path / "impact.png").stat().st_size > 10_000
 
 
 def test_waves_validation_smoke(tmp_path):
