@@ -145,37 +145,44 @@ def fig_reversal(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> pl
     return fig
 
 
-def _impact_scatter(ax: plt.Axes, runs: list[tuple[float, pd.DataFrame]]) -> None:
+def _impact_scatter(ax: plt.Axes, runs: list[tuple[float, pd.DataFrame]],
+                    rows: pd.DataFrame) -> None:
     """Panel (a): peak U against the collision velocity, every steady landing; the run
-    means as large markers."""
+    means as large markers, and their Pearson r across the runs."""
     for (gamma, d), colour in zip(runs, _colours(len(runs)), strict=True):
         ax.plot(d["collision_velocity"], d["peak_U"], ".", color=colour, ms=3, alpha=0.6)
         ax.plot(d["collision_velocity"].mean(), d["peak_U"].mean(), "o", color=colour, ms=8,
                 mec="k", label=f"Γ = {gamma:g}")
+    cols = ("impact_collision_velocity_mean", "impact_peak_U_mean")
+    if len(rows) > 2 and all(c in rows for c in cols):
+        r = float(np.corrcoef(rows[cols[0]], rows[cols[1]])[0, 1])
+        ax.text(0.03, 0.97, f"run means: r = {r:.2f} over {len(rows)} runs",
+                transform=ax.transAxes, va="top", fontsize=8)
     ax.set_xlabel("collision velocity / (2πAf)")
     ax.set_ylabel("peak U / (2πAf)")
     ax.set_title("(a) every steady landing (dots) and the run means", fontsize=9)
-    ax.legend(frameon=False, fontsize=7, ncol=2)
+    ax.legend(frameon=False, fontsize=7, ncol=2, loc="lower right")
 
 
-def _impact_bars(ax: plt.Axes, rows: pd.DataFrame, names: tuple[str, ...], prefix: str,
-                 title: str) -> None:
-    """Panels (b), (c): one coefficient per predictor and Γ, with its bootstrap error."""
-    width = 0.8 / len(names)
-    x = np.arange(len(rows))
-    for k, (name, colour) in enumerate(zip(names, plt.cm.tab10.colors, strict=False)):
-        col = f"impact_{prefix}{name}"
-        if col in rows:
-            ax.bar(x + (k - len(names) / 2 + 0.5) * width, rows[col], width,
-                   yerr=rows.get(f"{col}_err"), color=colour, capsize=1.5,
-                   label=PREDICTOR_LABELS[name])
-    if prefix == "beta_" and "impact_r2" in rows:
-        ax.plot(x, rows["impact_r2"], "k*", ms=8, label="R² of the fit")
-    ax.set_xticks(x, [f"{g:g}" for g in rows["Gamma"]])
-    ax.axhline(0, color="0.6", lw=0.8)
-    ax.set_xlabel("Γ")
+def _impact_matrix(ax: plt.Axes, rows: pd.DataFrame, names: tuple[str, ...], prefix: str,
+                   title: str) -> None:
+    """Panels (b), (c): one coefficient per Γ (rows) and predictor (columns), written with
+    its bootstrap error; with the fit, its R² as the last column."""
+    cols = [f"impact_{prefix}{n}" for n in names]
+    labels = [PREDICTOR_LABELS[n] for n in names]
+    if prefix == "beta_":
+        cols, labels = [*cols, "impact_r2"], [*labels, "R² of the fit"]
+    values = np.array([rows[c].to_numpy(float) if c in rows else np.full(len(rows), np.nan)
+                       for c in cols]).T.reshape(len(rows), len(cols))
+    errs = np.array([rows[f"{c}_err"].to_numpy(float) if f"{c}_err" in rows
+                     else np.full(len(rows), np.nan) for c in cols]).T.reshape(values.shape)
+    ax.imshow(values, cmap="RdBu_r", vmin=-1, vmax=1, aspect="auto")
+    for (i, j), v in np.ndenumerate(values):
+        if np.isfinite(v):
+            ax.text(j, i, f"{v:.2f}\n±{errs[i, j]:.2f}", ha="center", va="center", fontsize=6.5)
+    ax.set_xticks(range(len(cols)), labels, rotation=35, ha="right", fontsize=8)
+    ax.set_yticks(range(len(rows)), [f"Γ = {g:g}" for g in rows["Gamma"]])
     ax.set_title(title, fontsize=9)
-    ax.legend(frameon=False, fontsize=7, ncol=2)
 
 
 def fig_impact(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
@@ -184,12 +191,12 @@ def fig_impact(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.
     rows = _runs(table, opts)
     runs = _per_run(results, opts, rows, formats.IMPACT)
     rows = _having(rows, "impact_n_landings")
-    fig, axes = plt.subplots(1, 3, figsize=(18, 5), layout="constrained",
-                             gridspec_kw={"width_ratios": [4, 5, 5]})
-    _impact_scatter(axes[0], runs)
-    _impact_bars(axes[1], rows, PREDICTORS, "r_", "(b) r(peak U, x) over a run's landings")
-    _impact_bars(axes[2], rows, FIT, "beta_", "(c) standardised fit of peak U on them")
-    axes[1].set_ylabel("Pearson r")
-    axes[2].set_ylabel("standardised coefficient")
+    fig, axes = plt.subplots(1, 3, figsize=(19, 0.45 * max(len(rows), 6) + 3),
+                             layout="constrained", gridspec_kw={"width_ratios": [5, 6, 5]})
+    _impact_scatter(axes[0], runs, rows)
+    _impact_matrix(axes[1], rows, PREDICTORS, "r_",
+                   "(b) Pearson r of peak U with each, over a run's steady landings")
+    _impact_matrix(axes[2], rows, FIT, "beta_",
+                   "(c) standardised least-squares fit of peak U on them")
     fig.suptitle(f"What sets peak U, system '{opts['system']}' (steady landings)")
     return fig

@@ -231,19 +231,21 @@ def disk_rows(crossings: Sequence[Crossing], diameter: float,
               slopes: bool = True) -> list[dict[str, Any]]:
     """The disk table: every disk (``all``), by height (mean ``diameter`` units, groups of
     :data:`HEIGHT_GROUPS`) and, with ``slopes``, by ∂x s and ∂x h at t_b (sextiles of the
-    pooled disk–landing pairs; ``centre`` the group's median). Empty without landings."""
+    pooled disk–landing pairs; ``centre`` the group's median); without, the downhill share
+    is NaN. Empty without landings."""
     if not crossings:
         return []
     rows = _group_rows(crossings, "all", [np.zeros(c.before.size) for c in crossings],
                        np.array([]), "slope_s")
     rows += _group_rows(crossings, "height", [c.height / diameter for c in crossings],
                         np.arange(1.0, HEIGHT_GROUPS), "slope_s")
-    if slopes:
-        q = np.arange(1, SLOPE_GROUPS) / SLOPE_GROUPS
-        for kind in ("slope_s", "slope_h"):
-            values = [getattr(c, kind) for c in crossings]
-            rows += _group_rows(crossings, kind, values,
-                                np.quantile(np.concatenate(values), q), kind)
+    if not slopes:  # no slope to move down: the downhill share means nothing
+        return [{**r, "downhill": np.nan, "downhill_err": np.nan} for r in rows]
+    q = np.arange(1, SLOPE_GROUPS) / SLOPE_GROUPS
+    for kind in ("slope_s", "slope_h"):
+        values = [getattr(c, kind) for c in crossings]
+        rows += _group_rows(crossings, kind, values, np.quantile(np.concatenate(values), q),
+                            kind)
     return rows
 
 

@@ -97,19 +97,21 @@ def _bootstrap_r(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
 
 
 def reversal_summary(tab: pd.DataFrame) -> dict[str, Any]:
-    """Across runs, per profile: r(V_x) against the f/2 order (log) and the f/2 part's
+    """Across runs, per profile and system: r(V_x) against the f/2 order (log) and the f/2 part's
     share of r(V_x), with the wave on (a locked f/2 state whose amplitude stands above its
     floor) and off."""
     out: dict[str, Any] = {}
-    for profile, g in tab.groupby("profile"):
+    for (profile, system), g in tab.groupby(["profile", "system"]):
         g = g[np.isfinite(g["r_Vx"])]
+        if not len(g):
+            continue
         on = (g["wave_state"] == "f/2") & (g["wave_amplitude_half"]
                                           > g["wave_amplitude_half_floor_level"].fillna(0))
         r, err = _bootstrap_r(np.log10(g["wave_Vx_order_half"].to_numpy(float)),
                               g["r_Vx"].to_numpy(float))
         rd, errd = _bootstrap_r(np.log10(g["wave_Vx_order_half"].to_numpy(float)),
                                 g["r_dVy"].to_numpy(float))
-        out[profile] = {
+        out[f"{profile} {system}"] = {
             "runs": len(g), "runs_f2": int(on.sum()),
             "r_of_r_Vx_with_log_order": r, "r_of_r_Vx_with_log_order_err": err,
             "r_of_r_dVy_with_log_order": rd, "r_of_r_dVy_with_log_order_err": errd,
@@ -124,12 +126,12 @@ def reversal_summary(tab: pd.DataFrame) -> dict[str, Any]:
 
 
 def impact_summary(tab: pd.DataFrame, landings: pd.DataFrame) -> dict[str, Any]:
-    """Across runs, per profile: r of the run means of peak U with the collision velocity,
-    the kick impulse and the rms slope (bootstrap over runs), and pooled over every steady
-    landing of every run."""
+    """Across runs, per profile and system: r of the run means of peak U with the
+    collision velocity, the kick impulse, the rms slope and the V_y pattern (bootstrap over
+    runs), and pooled over every steady landing of every run."""
     out: dict[str, Any] = {}
-    for profile, g in tab.groupby("profile"):
-        pool = landings[landings["profile"] == profile]
+    for (profile, system), g in tab.groupby(["profile", "system"]):
+        pool = landings[(landings["profile"] == profile) & (landings["system"] == system)]
         entry: dict[str, Any] = {"runs": len(g), "landings": len(pool)}
         for name in ("collision_velocity", "impulse_kick", "slope_s_rms", "Vy_spread"):
             entry[f"means_r_{name}"], entry[f"means_r_{name}_err"] = _bootstrap_r(
@@ -139,7 +141,7 @@ def impact_summary(tab: pd.DataFrame, landings: pd.DataFrame) -> dict[str, Any]:
         ratio = g["impact_peak_U_mean"] / g["impact_collision_velocity_mean"]
         keys = [f"{r.system} G{r.Gamma:g} f{r.f:g} seed{r.seed}" for r in g.itertuples()]
         entry["peak_U_over_collision_velocity"] = dict(zip(keys, ratio, strict=True))
-        out[profile] = entry
+        out[f"{profile} {system}"] = entry
     return out
 
 
