@@ -1,7 +1,7 @@
 # granwave — is the wave state at Γ = 5–6.5 (f = 10 Hz) set by the seed (multistability)
-# or by the classifier? The main scene of config.yaml at three seeds and 120 periods, so
-# that each run's two halves (each past the transient) can be classified apart
-# (issue 17, item 10; bench/multistability.py reads the results).
+# or by the classifier? The main scene of config.yaml at three seeds and 100 periods, so
+# that each run's two halves (about 45 steady periods each, above the classifier's 28) can
+# be classified apart (issue 17, item 10; bench/multistability.py reads the results).
 # dt = 2e-6 s (the accuracy front within 2 %, as the phase and hysteresis profiles): 12
 # points of 120 periods at the default's 1e-6 s would take about 80 min on 2 cores.
 #   snakemake --cores 2 --configfile config/multistability.yaml
@@ -20,7 +20,7 @@ relax:
   steps: 250000        # 0.5 s at dt = 2e-6, as config.yaml's 500000 at 1e-6
 
 vibrate:
-  periods: 120
+  periods: 100
 
 figures:
   system: main
