@@ -77,7 +77,7 @@ def _reversal_groups(ax_h: plt.Axes, ax_s: plt.Axes, runs: list[tuple[float, pd.
     ax_h.set_xlabel("height above the bin's lowest disk at t_b (mean diameters)")
     ax_h.set_ylabel("share of disks whose v_x changes sign")
     ax_h.set_title("(a) by height; dashed: v_x less its bin's mean V_x", fontsize=9)
-    ax_h.legend(frameon=False, fontsize=7)
+    ax_h.legend(frameon=False, fontsize=6.5, ncol=3, loc="lower left")
     ax_s.set_xlabel("∂x s of the disk's bin at t_b (sextile medians)")
     ax_s.set_ylabel("share reversing (o) / moving downhill after (▲, dotted)")
     ax_s.set_title("(b) by the surface slope before the landing", fontsize=9)
@@ -121,12 +121,15 @@ def _reversal_order(ax: plt.Axes, rows: pd.DataFrame) -> None:
                         mfc=colour if filled else "none",
                         label=(f"f = {f:g} Hz: {'r(V_x)' if col == 'r_Vx' else 'r(∂xV_y)'}"
                                if filled else None))
+    for row in rows.itertuples():
+        ax.annotate(f"{row.Gamma:g}", (row.wave_Vx_order_half, row.r_Vx), fontsize=6.5,
+                    textcoords="offset points", xytext=(4, 3))
     ax.set_xscale("log")
     ax.axhline(0, color="0.6", lw=0.8)
     ax.set_xlabel("V_x f/2 line order (power over noise)")
     ax.set_ylabel("r( V_x(t_a), field(t_b) )")
-    ax.set_title("(d) against the f/2 pattern's strength (open: amplitude at its floor)",
-                 fontsize=9)
+    ax.set_title("(d) against the f/2 pattern's strength, Γ beside r(V_x) (open: the f/2 "
+                 "amplitude at its floor)", fontsize=9)
     if ax.get_legend_handles_labels()[0]:
         ax.legend(frameon=False, fontsize=7)
 

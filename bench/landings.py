@@ -14,7 +14,8 @@ again), into ``bench/out/landings/<label>/`` (the per-run tables), and writes::
                                                 cause, the standardised fit, run means
 
     .venv/bin/python bench/landings.py /work/wt_def/results --label default \\
-        [/work/wt_phase/results --label phase --config config/phase.yaml]
+        [/work/wt_phase/results --label phase --config config/phase.yaml] \\
+        [--aggregate docs/phase_profile/aggregate.csv]
 
 ``--smoke`` runs the same code on two planted runs (seconds).
 """
@@ -54,6 +55,8 @@ FROM_RUN = ("wave_state", "wave_Vx_order_half", "wave_amplitude_half",
             "wave_amplitude_half_floor_level", "r_Vx", "r_dVy", "r_Vx_std", "r_dVy_std",
             "n_correlation_collisions", "motion_class", "peak_U", "peak_U_err",
             "collision_velocity", "collision_velocity_err", "transient_over_T")
+#: What :func:`measure` keeps beside a run's tables (for ``--reuse``).
+MEASURED = "landings_measured.json"
 IDENTITY = ("profile", "system", "seed", "Gamma", "f", "branch")
 REVERSAL_COLS = (*IDENTITY, "wave_state", "wave_Vx_order_half", "wave_amplitude_half",
                  "wave_amplitude_half_floor_level", "r_Vx", "r_dVy", "rev_n_landings",
@@ -70,10 +73,14 @@ def run_dirs(results: Path) -> list[Path]:
     return sorted(p.parent for p in results.glob("*/seed*/G*_f*/" + formats.SUMMARY))
 
 
-def measure(run: Path, opts: dict[str, Any], out: Path) -> dict[str, Any]:
+def measure(run: Path, opts: dict[str, Any], out: Path, reuse: bool = False,
+            ) -> dict[str, Any]:
     """The run's scalars: Reversal's and Impact's (their tables into ``out``), with
     :data:`FROM_RUN` from its own observables.json, or the whole analysis where that
-    lacks them; ``wall_s`` the analysis's wall time."""
+    lacks them; ``wall_s`` the analysis's wall time. With ``reuse``, a measurement
+    already in ``out`` (:data:`MEASURED`) is read back instead."""
+    if reuse and (out / MEASURED).exists():
+        return formats.read_json(out / MEASURED)
     own = run / formats.OBSERVABLES
     known = formats.read_json(own) if own.exists() else {}
     full = not all(k in known for k in FROM_RUN)
@@ -81,8 +88,10 @@ def measure(run: Path, opts: dict[str, Any], out: Path) -> dict[str, Any]:
     obs = (analyse_run(run, opts, out_dir=out) if full else
            analyse_run(run, opts, out_dir=out, observables=(RunSummary, Reversal, Impact)))
     wall = time.perf_counter() - start
-    return {**{k: known[k] for k in FROM_RUN if not full}, **obs, "wall_s": wall,
-            "full_analysis": full}
+    result = {**{k: known[k] for k in FROM_RUN if not full}, **obs, "wall_s": wall,
+              "full_analysis": full}
+    formats.write_json(out / MEASURED, result)
+    return result
 
 
 def _bootstrap_r(x: np.ndarray, y: np.ndarray) -> tuple[float, float]:
@@ -111,14 +120,18 @@ def reversal_summary(tab: pd.DataFrame) -> dict[str, Any]:
                               g["r_Vx"].to_numpy(float))
         rd, errd = _bootstrap_r(np.log10(g["wave_Vx_order_half"].to_numpy(float)),
                                 g["r_dVy"].to_numpy(float))
+        r_on, err_on = _bootstrap_r(np.log10(g.loc[on, "wave_Vx_order_half"].to_numpy(float)),
+                                    g.loc[on, "r_Vx"].to_numpy(float))
         out[f"{profile} {system}"] = {
             "runs": len(g), "runs_f2": int(on.sum()),
             "r_of_r_Vx_with_log_order": r, "r_of_r_Vx_with_log_order_err": err,
+            "r_of_r_Vx_with_log_order_f2_only": r_on,
+            "r_of_r_Vx_with_log_order_f2_only_err": err_on,
             "r_of_r_dVy_with_log_order": rd, "r_of_r_dVy_with_log_order_err": errd,
             **{f"{name}_{label}": float(g.loc[sel, col].mean())
                for label, sel in (("f2", on), ("no_f2", ~on))
-               for name, col in (("r_Vx", "rev_r_Vx"), ("alt", "rev_r_Vx_alt"),
-                                 ("r_rest", "rev_r_Vx_r_rest"), ("r_dVy", "rev_r_dVy"),
+               for name, col in (("r_Vx", "r_Vx"), ("alt", "rev_r_Vx_alt"),
+                                 ("r_rest", "rev_r_Vx_r_rest"), ("r_dVy", "r_dVy"),
                                  ("dVy_alt", "rev_r_dVy_alt"),
                                  ("fraction", "rev_fraction"),
                                  ("fraction_fluct", "rev_fraction_fluct"))}}
@@ -248,13 +261,47 @@ def _planted(root: Path) -> Path:
     return root
 
 
+def _measure_all(folders: list[Path], labels: list[str], configs: list[Path], work: Path,
+                 smoke: bool, reuse: bool) -> tuple[list[dict[str, Any]], dict[str, Path]]:
+    """Every finished run of each folder measured (:func:`measure`): the rows, and where
+    each profile's per-run tables went."""
+    rows, layouts = [], {}
+    for results, label, config in zip(folders, labels, configs, strict=True):
+        opts = load_config(yaml.safe_load(Path(config).read_text()))["analysis"]
+        if smoke:
+            opts = {**opts, "transient": 1, "min_steady_periods": 3, "n_collisions": 3}
+        layouts[label] = work / label
+        for run in run_dirs(Path(results)):
+            dest = work / label / run.relative_to(results)
+            obs = measure(run, opts, dest, reuse)
+            rows.append({"profile": label, "out_dir": str(dest), **obs})
+            print(f"{label} {run.relative_to(results)}: {obs['wall_s']:.1f} s", flush=True)
+    return rows, layouts
+
+
+def _from_aggregates(paths: list[Path]) -> list[dict[str, Any]]:
+    """Rows of committed aggregate tables (profiles whose runs are not here): the
+    reversal summary's r(V_x) against the f/2 order only; labelled '<folder> aggregate'."""
+    rows = []
+    for path in paths:
+        label = f"{Path(path).parent.name} aggregate"
+        rows += [{**r, "profile": label, "out_dir": ""}
+                 for r in pd.read_csv(path).to_dict("records")]
+    return rows
+
+
 def main(argv: list[str] | None = None) -> None:
     parser = bench_parser(__doc__)
     parser.add_argument("results", nargs="*", type=Path, help="finished results folders")
     parser.add_argument("--label", action="append", default=[],
-                        help="a name per results folder (default: default, phase, ...)")
+                        help="a name per results folder (default: profile0, profile1, ...)")
     parser.add_argument("--config", action="append", type=Path, default=[],
                         help="the config per results folder (default: config.yaml)")
+    parser.add_argument("--aggregate", action="append", type=Path, default=[],
+                        help="a committed aggregate.csv whose runs are not here (e.g. "
+                        "docs/phase_profile/aggregate.csv): r(V_x) against the f/2 order")
+    parser.add_argument("--reuse", action="store_true",
+                        help="read back runs already measured into bench/out/landings")
     args = parser.parse_args(argv)
     out = output_dir(args)
     root = Path(__file__).resolve().parent.parent
@@ -264,32 +311,28 @@ def main(argv: list[str] | None = None) -> None:
         parser.error("give a results folder (or --smoke)")
     labels = args.label + [f"profile{k}" for k in range(len(args.label), len(args.results))]
     configs = args.config + [root / "config.yaml"] * (len(args.results) - len(args.config))
-    rows, layouts = [], {}
-    work = (out / "runs") if args.smoke else OUT / "landings"
-    for results, label, config in zip(args.results, labels, configs, strict=True):
-        opts = load_config(yaml.safe_load(Path(config).read_text()))["analysis"]
-        if args.smoke:
-            opts = {**opts, "transient": 1, "min_steady_periods": 3, "n_collisions": 3}
-        layouts[label] = work / label
-        for run in run_dirs(Path(results)):
-            dest = work / label / run.relative_to(results)
-            obs = measure(run, opts, dest)
-            rows.append({"profile": label, "out_dir": str(dest), **obs})
-            print(f"{label} {run.relative_to(results)}: {obs['wall_s']:.1f} s", flush=True)
-    tab = pd.DataFrame(rows)
-    tab["branch"] = tab.get("branch", "independent")
-    for col in (*FROM_RUN, "rev_r_Vx"):
+    rows, layouts = _measure_all(args.results, labels, configs,
+                                 (out / "runs") if args.smoke else OUT / "landings", args.smoke,
+                                 args.reuse)
+    measured = pd.DataFrame(rows)
+    tab = pd.DataFrame(rows + _from_aggregates(args.aggregate))
+    tab = tab.sort_values(["profile", "system", "f", "Gamma", "seed"]).reset_index(drop=True)
+    tab["branch"] = tab["branch"].fillna("independent") if "branch" in tab else "independent"
+    for col in (*FROM_RUN, *REVERSAL_COLS):
         if col not in tab:
             tab[col] = np.nan
-    landings = _landings(out, tab)
-    sources = ", ".join(f"{lab}: {res}" for lab, res in zip(labels, args.results, strict=True))
-    rev_sum, imp_sum = reversal_summary(tab), impact_summary(tab, landings)
-    imp_cols = [c for c in tab if c.startswith("impact_")]
-    write_results("reversal", tab[[c for c in REVERSAL_COLS if c in tab]],
+    measured = tab[tab["profile"].isin(set(measured["profile"]))]
+    landings = _landings(out, measured)
+    sources = ", ".join([f"{lab}: {res}" for lab, res in zip(labels, args.results, strict=True)]
+                        + [f"{p.parent.name} aggregate: {p}" for p in args.aggregate])
+    rev_sum, imp_sum = reversal_summary(tab), impact_summary(measured, landings)
+    imp_cols = [c for c in measured if c.startswith("impact_")]
+    write_results("reversal", tab[list(REVERSAL_COLS)],
                   markdown("reversal", tab, rev_sum, sources), {"summary": rev_sum}, out=out)
-    write_results("impact", tab[[*IDENTITY, *FROM_RUN[-5:], *imp_cols, "wall_s"]],
-                  markdown("impact", tab, imp_sum, sources), {"summary": imp_sum}, out=out)
-    _figures(tab, out, layouts)
+    write_results("impact", measured[[*IDENTITY, *FROM_RUN[-5:], *imp_cols, "wall_s"]],
+                  markdown("impact", measured, imp_sum, sources), {"summary": imp_sum},
+                  out=out)
+    _figures(measured, out, layouts)
 
 
 if __name__ == "__main__":
