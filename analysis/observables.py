@@ -591,28 +591,30 @@ class Impact(Observable):
                             columns=["peak_U", "U_before", "impulse_kick", "impulse_contact",
                                      "contact"])
         starts = np.array([c.start for c in chosen], int)
-        spatial = self._n_bins >= MIN_BINS
-        f = ctx.snapshots.fields
         table = pd.DataFrame({
             "t_over_T": t[[c.peak for c in chosen]] / period,
             "peak_U": rows["peak_U"], "U_before": rows["U_before"],
             "collision_velocity": ev.collision_velocity(
                 t[starts], ctx.snapshots.steps[idx_b] * ctx.params["timestep"],
                 np.array(self._bottom_vy)[idx_b], ctx.series["v_plate"][starts],
-                ctx.params["gravity"]) / v0 if len(chosen) else [],
+                ctx.params["gravity"]) / v0,
             "impulse_kick": rows["impulse_kick"] / (ctx.snapshots.mass * v0),
             "impulse_contact": rows["impulse_contact"] / (ctx.snapshots.mass * v0),
-            "contact_over_T": rows["contact"] / period,
-            "slope_s_rms": [im.rms_slope(f["s"][b], self._dx) if spatial else np.nan
-                            for b in idx_b],
-            "slope_h_rms": [im.rms_slope(f["h"][b], self._dx) if spatial else np.nan
-                            for b in idx_b],
-            "Vy_spread": [im.rms_pattern(f["Vy"][b]) / v0 if spatial else np.nan
-                          for b in idx_b],
-            "Vx_rms_before": [im.rms_pattern(f["Vx"][b]) / v0 if spatial else np.nan
-                              for b in idx_b]})
+            "contact_over_T": rows["contact"] / period, **self._before(ctx, idx_b)})
         table["v_slope"] = table["collision_velocity"] * table["slope_s_rms"]
         return table
+
+    def _before(self, ctx: RunContext, idx_b: np.ndarray) -> dict[str, list[float]]:
+        """At each landing's t_b: the rms slopes of s and h and the rms of the V_y and V_x
+        patterns (/ v0); NaN with fewer than :data:`MIN_BINS` bins."""
+        f, v0, n = ctx.snapshots.fields, ctx.v0, len(idx_b)
+        if self._n_bins < MIN_BINS:
+            return dict.fromkeys(("slope_s_rms", "slope_h_rms", "Vy_spread", "Vx_rms_before"),
+                                 [np.nan] * n)
+        return {"slope_s_rms": [im.rms_slope(f["s"][b], self._dx) for b in idx_b],
+                "slope_h_rms": [im.rms_slope(f["h"][b], self._dx) for b in idx_b],
+                "Vy_spread": [im.rms_pattern(f["Vy"][b]) / v0 for b in idx_b],
+                "Vx_rms_before": [im.rms_pattern(f["Vx"][b]) / v0 for b in idx_b]}
 
     def conclude(self, ctx: RunContext) -> Result:
         keep, idx_b, _ = _landing_pairs(ctx)
