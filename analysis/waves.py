@@ -556,27 +556,38 @@ class AmplitudeFloor:
         return self.mean + FLOOR_SIGMAS * self.std
 
 
+def _out_of_band(g: np.ndarray) -> np.ndarray:
+    """The pattern cube ``g[period, phase, x]`` without its f/2, f/4 and static bands (in
+    ε over the periods), scaled so that its power per ε-bin is that of the noise bins it
+    keeps (Parseval: × √(K / Σ_noise w_j)): the run's noise, whatever patterns it holds."""
+    k = g.shape[0]
+    _, _, noise_bins = _band_masks(k)
+    spec = np.fft.rfft(g, axis=0)
+    spec[~noise_bins] = 0.0
+    scale = np.sqrt(fold_weights(k).sum() / fold_weights(k)[noise_bins].sum())
+    return scale * np.fft.irfft(spec, n=k, axis=0)
+
+
 def amplitude_floor(values: np.ndarray, t_over_T: np.ndarray, band: str,
                     shuffles: int = FLOOR_SHUFFLES, seed: int = FLOOR_SEED) -> AmplitudeFloor:
     """The noise floor of ``band``'s amplitude ("f/2", "f/4"), measured on the run itself.
 
-    The periods of the strobe cube are permuted (every phase and x of a period kept
-    together) and :func:`pattern_amplitude` is applied as to the run: a permutation leaves
-    each period's spatial pattern and the phase dependence of the noise as they are, and
-    spreads any coherence between periods, a locked line's included, over all ε. What the
-    estimator still reads is its own bias on this run's noise: the picked phase's positive
-    excursion, noise far from Gaussian or strongly modulated over the period (the surface
-    of a pile in a long flight). The permutations come from a fixed seed, so the same run
-    gives the same floor. A real pattern's own power is spread over the band as well (a
-    locked wave's floor is about a tenth of its amplitude), so on a run with a pattern the
-    floor is an upper bound on the noise's part. Static patterns survive a permutation;
-    they have no floor here."""
+    The run's out-of-band content (:func:`_out_of_band`: the f/2, f/4 and static bands
+    removed, so that no pattern of the run enters its own or another band's floor) has its
+    periods permuted (every phase and x of a period kept together), and
+    :func:`pattern_amplitude` is applied as to the run: a permutation leaves each period's
+    spatial pattern and the phase dependence of the noise as they are and spreads what
+    coherence between periods is left over all ε. What the estimator still reads is its
+    own bias on this run's noise: the picked phase's positive excursion, noise far from
+    Gaussian or strongly modulated over the period (the surface of a pile in a long
+    flight). The permutations come from a fixed seed, so the same run gives the same
+    floor. Static patterns have no floor here."""
     if band not in ("f/2", "f/4"):
         raise ValueError(f"band {band!r}: the floor is measured for 'f/2' and 'f/4'")
     cube, _ = strobe_cube(values, t_over_T)
-    g = _pattern(cube)
+    noise = _out_of_band(_pattern(cube))
     rng = np.random.default_rng(seed)
-    amps = np.array([_cube_amplitude(g[rng.permutation(g.shape[0])], band).amplitude
+    amps = np.array([_cube_amplitude(noise[rng.permutation(noise.shape[0])], band).amplitude
                      for _ in range(shuffles)])
     return AmplitudeFloor(float(amps.mean()), float(amps.std(ddof=1)), shuffles)
 

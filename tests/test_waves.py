@@ -382,7 +382,7 @@ def test_band_pattern_without_a_locked_line_is_incoherent_not_none(band, tempora
     assert max(o.line for o in c.fields.values()) < c.threshold
     assert (c.state, c.detail, c.band, c.deciding_field) == ("other", "incoherent", band, "s")
     floor = c.floor_half if band == "f/2" else c.floor_quarter
-    assert c.amplitude.amplitude > 1.2 * floor.level
+    assert c.amplitude.amplitude > max(floor.level, 4 * floor.mean)
     assert shown_state(pd.DataFrame({"wave_state": [c.state], "wave_detail": [c.detail]})
                        ).iloc[0] == "incoherent"
 
@@ -393,7 +393,7 @@ def test_noise_strong_in_part_of_the_period_reads_an_amplitude_at_its_floor(seed
     a long flight) and 0.1 cm elsewhere, fresh at every snapshot: the amplitude estimator
     reads several millimetres of no pattern (its pick of the noisiest phase), the
     period-permuted floor reads the same, and the run stays "none" (default Γ = 6.5: s
-    0.88 and 1.02 cm in the f/2 and f/4 bands, floors 0.35 ± 0.18 and 0.77 ± 0.36 cm)."""
+    0.88 and 1.02 cm in the f/2 and f/4 bands, floor levels 1.06 and 1.62 cm)."""
     rng = np.random.default_rng(200 + seed)
     periods = 56
     t = np.arange(periods * P) / P
@@ -410,14 +410,18 @@ def test_noise_strong_in_part_of_the_period_reads_an_amplitude_at_its_floor(seed
     assert (again.floor_half, again.floor_quarter) == (c.floor_half, c.floor_quarter)
 
 
-@pytest.mark.parametrize("amp", [0.15, 0.6])
-def test_a_locked_wave_stands_above_its_floor_which_scales_with_it(amp):
-    """The permutation spreads a real pattern's own power over the band too: a locked
-    wave's floor is about a tenth of its amplitude (level, with 3 σ, about a half), so a
-    floor is an upper bound on the noise's part wherever a pattern exists."""
-    c = classify(*_fields(_f2, 28, amp=amp), W, 0.05)
-    assert c.state == "f/2" and c.amplitude.amplitude > 1.5 * c.floor_half.level
-    assert 0.05 < c.floor_half.mean / c.amplitude.amplitude < 0.2
+def test_a_locked_wave_stands_above_a_floor_that_does_not_grow_with_it():
+    """The floor is measured on the out-of-band content: a locked f/2 wave four times
+    stronger leaves both bands' floors as they were (a permutation of the whole run would
+    spread the wave's own power into them: 0.1 of its amplitude in the f/2 band and 1.8 in
+    the f/4 band at amp = 0.6)."""
+    weak, strong = (classify(*_fields(_f2, 28, amp=a), W, 0.05) for a in (0.15, 0.6))
+    for c in (weak, strong):
+        assert c.state == "f/2" and c.amplitude.amplitude > 3 * c.floor_half.level
+    for band in ("floor_half", "floor_quarter"):
+        a, b = getattr(weak, band), getattr(strong, band)
+        assert b.mean == pytest.approx(a.mean, rel=0.3), band
+    assert strong.floor_quarter.level < 0.2
 
 
 def test_strobe_cube_needs_uniform_snapshots_and_enough_periods():
