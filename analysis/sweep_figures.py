@@ -164,8 +164,8 @@ def fig_amplitude(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> p
                     va="center", transform=ax.transAxes, fontsize=8)
         ax.set_xlabel("Γ")
         ax.set_ylabel(f"{band} surface pattern amplitude (cm)")
-        ax.set_title(f"{band} band (onset: A² = b + a max(Γ − Γ_c, 0)); dotted: the "
-                     "noise floor, open: at or below it", fontsize=9)
+        ax.set_title(f"{band} band (onset: A² = b + a max(Γ − Γ_c, 0))\ndotted: the "
+                     "noise floor's level; open: at or below it", fontsize=9)
         ax.legend(frameon=False, fontsize=7)
     return fig
 
