@@ -13,9 +13,9 @@ again), into ``bench/out/landings/<label>/`` (the per-run tables), and writes::
     bench/results/impact.{csv,json,md,png}     per run: r of peak U with each candidate
                                                 cause, the standardised fit, run means
 
-    .venv/bin/python bench/landings.py /work/wt_def/results --label default \\
-        [/work/wt_phase/results --label phase --config config/phase.yaml] \\
-        [--aggregate docs/phase_profile/aggregate.csv]
+    .venv/bin/python bench/landings.py /work/wt_def/results [/work/wt_phase/results] \\
+        --label default [--label phase --config config.yaml --config config/phase.yaml] \\
+        [--aggregate docs/phase_profile/aggregate.csv] [--reuse]
 
 ``--smoke`` runs the same code on two planted runs (seconds).
 """
