@@ -73,13 +73,14 @@ too). Else "other"/"static" if the static order reaches :func:`static_threshold`
 frozen or slowly wandering pattern); else "none". The run's state is that of the field
 with the strongest f/2 or f/4 line (the deciding field); without one, "other" if a field
 says so, else "none"; ``secondary`` names the other locked band where some field's order
-there also reaches the threshold (f/2 and f/4 together). A run left "none" so far whose
-``amplitude_field`` pattern in the f/2 or f/4 band stands out from that amplitude's noise
-floor (:func:`amplitude_floor`: above the floor's mean + FLOOR_SIGMAS standard deviations)
-and reaches ``min_amplitude`` is "other"/"incoherent" in that band (the one further above
-its floor; the other, if it stands out too, is ``secondary``): power in the band spread
-over wavenumbers or over periods (phase kinks, a pattern that comes and goes), neither
-noise nor a wave locked in one mode. An "other" run whose
+there also reaches the threshold (f/2 and f/4 together). A run left "none" so far is
+"other"/"incoherent" in the f/2 or f/4 band where that band's pattern stands out from its
+noise floor (:func:`amplitude_floor`: above the floor's mean + FLOOR_SIGMAS standard
+deviations) in at least two fields and the ``amplitude_field`` pattern there reaches
+``min_amplitude`` (the band standing out in more fields, then further above its floor;
+the other, if it stands out too, is ``secondary``; the deciding field is the one furthest
+above its floor): power in the band spread over wavenumbers or over periods (phase kinks,
+a pattern that comes and goes), neither noise nor a wave locked in one mode. An "other" run whose
 ``amplitude_field`` pattern (the surface, cm) is below ``min_amplitude`` is "none": a
 frozen roughness of the grain scale is not a pattern. A locked f/2 or f/4 line needs no
 such floor: noise does not reach the order threshold there, and at high f (plate
@@ -680,6 +681,29 @@ class WaveClassification:
         return {prefix + key: value for key, value in out.items()}
 
 
+def _standing_bands(fields: dict[str, np.ndarray], t_over_T: np.ndarray, names: list[str],
+                    amplitude_field: str, amp: dict[str, PatternAmplitude],
+                    floor: dict[str, AmplitudeFloor], min_amplitude: float
+                    ) -> dict[str, tuple[int, float, dict[str, float]]]:
+    """The f/2 and f/4 bands whose pattern stands out from its noise floor in at least two
+    fields (a second field's agreement: a burst of thrown grains moves the surface
+    quantile alone) while the surface's pattern there reaches ``min_amplitude``; per band
+    (fields standing out, their largest amplitude over floor level, field → that ratio)."""
+    out = {}
+    for b in ("f/2", "f/4"):
+        if amp[b].amplitude < min_amplitude:
+            continue
+        ratio = {amplitude_field: amp[b].amplitude / floor[b].level}
+        for n in names:
+            if n != amplitude_field:
+                a = pattern_amplitude(fields[n], t_over_T, b).amplitude
+                ratio[n] = a / amplitude_floor(fields[n], t_over_T, b).level
+        above = {n: r for n, r in ratio.items() if r > 1.0}
+        if len(above) >= 2:
+            out[b] = (len(above), max(above.values()), above)
+    return out
+
+
 def classify(
     fields: dict[str, np.ndarray], t_over_T: np.ndarray, width: float, min_amplitude: float,
     amplitude_field: str = "s",
@@ -721,16 +745,15 @@ def classify(
     surface = fields[amplitude_field]
     amp = {b: pattern_amplitude(surface, t_over_T, b) for b in ("f/2", "f/4")}
     floor = {b: amplitude_floor(surface, t_over_T, b) for b in ("f/2", "f/4")}
-    # a band pattern above its own floor and the roughness floor, without a line that
-    # reaches the threshold in any field: power in the band spread over wavenumbers or
-    # periods (phase kinks, a pattern that comes and goes), not noise and not a wave
-    standing = [b for b in ("f/2", "f/4") if amp[b].amplitude > floor[b].level
-                and amp[b].amplitude >= min_amplitude]
     secondary = ""
     line_eps = None
-    if state == "none" and standing:
-        band = max(standing, key=lambda b: amp[b].amplitude / floor[b].level)
-        state, detail, deciding = "other", "incoherent", amplitude_field
+    standing = _standing_bands(fields, t_over_T, names, amplitude_field, amp, floor,
+                               min_amplitude) if state == "none" else {}
+    if standing:
+        # the band that stands out in more fields (then further above its floor)
+        band = max(standing, key=lambda b: standing[b][:2])
+        state, detail = "other", "incoherent"
+        deciding = max(standing[band][2], key=standing[band][2].get)
         secondary = next((b for b in standing if b != band), "")
     elif state in ("f/2", "f/4"):
         band = state

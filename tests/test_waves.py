@@ -352,10 +352,11 @@ def test_pure_noise_leaves_an_amplitude_near_zero(periods):
         assert max(amps) < np.sqrt(3 * c * sigma), (band, amps)
 
 
-def _kinked(temporal, periods=56, seed=0, amp=0.4, hold=4, modes=7):
-    """{s, Vx, m}: a surface pattern with the time dependence ``temporal(cycle)`` whose
+def _kinked(temporal, periods=56, seed=0, amp=0.4, hold=4, modes=7, in_h=True):
+    """{s, Vx, m, h}: a surface pattern with the time dependence ``temporal(cycle)`` whose
     wavenumber steps through 1 … ``modes`` every ``hold`` periods at a random phase (a
-    pattern that keeps no mode, e.g. one broken by kinks), on noise frozen per period."""
+    pattern that keeps no mode, e.g. one broken by kinks), on noise frozen per period; h
+    carries half of it (``in_h``) on its own noise."""
     rng = np.random.default_rng(seed)
     t = np.arange(periods * P) / P
     x = (np.arange(NX) + 0.5) * W / NX
@@ -364,9 +365,10 @@ def _kinked(temporal, periods=56, seed=0, amp=0.4, hold=4, modes=7):
     n = 1 + np.arange(periods // hold + 1) % modes
     phase = rng.uniform(0.0, 2 * np.pi, n.size)
     shape = np.cos(2 * np.pi * n[block][:, None] * x[None, :] / W + phase[block][:, None])
-    s = amp * temporal(cycle)[:, None] * shape \
-        + 0.3 * np.repeat(rng.standard_normal((periods, NX)), P, axis=0)
-    return {"s": s, "Vx": rng.standard_normal(s.shape),
+    pattern = amp * temporal(cycle)[:, None] * shape
+    s = pattern + 0.3 * np.repeat(rng.standard_normal((periods, NX)), P, axis=0)
+    h = 0.5 * pattern * in_h + 0.15 * np.repeat(rng.standard_normal((periods, NX)), P, axis=0)
+    return {"s": s, "Vx": rng.standard_normal(s.shape), "h": h,
             "m": 50 + 5 * np.repeat(rng.standard_normal((periods, NX)), P, axis=0)}, t
 
 
@@ -380,9 +382,15 @@ def test_band_pattern_without_a_locked_line_is_incoherent_not_none(band, tempora
     reaches the threshold), was "none"; it is "other"/"incoherent" in its band."""
     c = classify(*_kinked(temporal, seed=seed, amp=amp, hold=hold, modes=modes), W, 0.15)
     assert max(o.line for o in c.fields.values()) < c.threshold
-    assert (c.state, c.detail, c.band, c.deciding_field) == ("other", "incoherent", band, "s")
+    assert (c.state, c.detail, c.band) == ("other", "incoherent", band)
+    assert c.deciding_field in ("s", "h")
     floor = c.floor_half if band == "f/2" else c.floor_quarter
     assert c.amplitude.amplitude > max(floor.level, 4 * floor.mean)
+    # the same surface pattern with no second field to confirm it (as a burst of thrown
+    # grains moves the surface quantile alone) is no pattern
+    alone = classify(*_kinked(temporal, seed=seed, amp=amp, hold=hold, modes=modes,
+                              in_h=False), W, 0.15)
+    assert alone.state == "none"
     assert shown_state(pd.DataFrame({"wave_state": [c.state], "wave_detail": [c.detail]})
                        ).iloc[0] == "incoherent"
 
