@@ -68,8 +68,9 @@ ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile")
 #: Scripts that read a finished profile and whose --smoke plants their own input: tested
 #: through main(argv).
 PLANTED = ("multistability", "waves_validation", "landings")
-#: Scripts without a smoke mode: only imported here.
-NO_SMOKE: tuple[str, ...] = ()
+#: Scripts without a smoke mode: only imported here. slurm_single_node needs root, installs
+#: Debian packages and starts the SLURM, munge and MariaDB daemons (about 12 min a run).
+NO_SMOKE: tuple[str, ...] = ("slurm_single_node",)
 #: Helper modules (no entry point): imported here, used by the scripts above.
 HELPERS = ("common", "legacy_waves", "mda_reader")
 #: The stems of the measured results the smoke scripts could write.
