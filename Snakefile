@@ -6,6 +6,8 @@ import sys
 import warnings
 from pathlib import Path
 
+from snakemake.exceptions import WorkflowError
+
 from granwave.config import ConfigError, layered_config, load_config
 from granwave.plan import (
     cores_warning,
@@ -40,7 +42,11 @@ FIGURES = figure_registry.figure_files("figures", SKIPPED)
 if workflow.is_main_process:  # job processes parse this file again: warn once
     for stem, why in SKIPPED.items():
         print(f"granwave: figure {stem} skipped: {why}", file=sys.stderr)
-    if (message := cores_warning(CFG, workflow.cores)):
+    try:
+        cores = workflow.cores
+    except WorkflowError:  # a cluster run without --cores: no local cap to check against
+        cores = None
+    if (message := cores_warning(CFG, cores)):
         print(message, file=sys.stderr)
 
 wildcard_constraints:

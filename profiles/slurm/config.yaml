@@ -6,10 +6,9 @@
 # Checked end to end on a single-node SLURM 22.05 with accounting (bench/results/slurm.md).
 executor: slurm
 jobs: 200
-# The Snakefile reads workflow.cores (the mpi_ranks check), which a cluster run without
-# --cores refuses ("Workflow requires a total number of cores to be defined"); a dry run
-# sets it to 1 and hides this. With the slurm executor it only caps the cores of the jobs
-# in flight at once, as `jobs` caps their number.
+# With the slurm executor `cores` only caps the cores of the jobs in flight at once, as
+# `jobs` caps their number (the Snakefile's mpi_ranks check skips a run without --cores;
+# the single-node check of bench/results/slurm.md ran with this line).
 cores: 200
 latency-wait: 60
 rerun-incomplete: true
