@@ -93,23 +93,26 @@ def table(results: Path, system: str = "main") -> pd.DataFrame:
 
 
 def verdicts(tab: pd.DataFrame) -> pd.DataFrame:
-    """Per Γ: the seeds' states over the whole run, whether each seed's halves agree, and
-    what that says."""
+    """Per Γ: the seeds' states over the whole run and over each half, and what they say.
+
+    Every half in one state: that state (a whole run in another is a phase slip between
+    the halves or a line at the threshold). Each seed's halves agreeing, the seeds not:
+    multistable, or states that outlive the run. Else the state comes and goes within a
+    run: intermittent."""
     out = []
     for gamma, g in tab.groupby("Gamma"):
         whole = g[g["part"] == "all"].set_index("seed")["state"]
-        halves = g[g["part"] != "all"].groupby("seed")["state"].nunique() == 1
-        same_seeds = whole.nunique() == 1
-        if same_seeds and halves.all():
-            verdict = "one state (every seed, both halves)"
-        elif halves.all():
-            verdict = "seeds differ, each seed's halves agree: multistable or long-lived"
-        elif same_seeds:
-            verdict = "seeds agree over the whole run; a half differs: intermittent"
+        parts = g[g["part"] != "all"]
+        halves = parts.groupby("seed")["state"].agg(lambda v: " → ".join(v))
+        if parts["state"].nunique() == 1:
+            verdict = f"{parts['state'].iloc[0]} in every half"
+        elif (parts.groupby("seed")["state"].nunique() == 1).all():
+            verdict = "each seed's halves agree, the seeds differ: multistable or long-lived"
         else:
-            verdict = "seeds differ and halves differ: intermittent, undecided by 60 periods"
-        out.append({"Gamma": gamma, "states": ", ".join(f"{s}: {v}" for s, v in whole.items()),
-                    "halves_agree": f"{int(halves.sum())}/{halves.size}",
+            verdict = "the state changes within a run: intermittent"
+        out.append({"Gamma": gamma,
+                    "whole runs": ", ".join(f"{k}: {v}" for k, v in whole.items()),
+                    "halves (first → second)": ", ".join(f"{k}: {v}" for k, v in halves.items()),
                     "verdict": verdict})
     return pd.DataFrame(out)
 
