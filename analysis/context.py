@@ -59,11 +59,15 @@ class Snapshots:
         n_bins) binned field (cm, g, cm/s as :func:`analysis.fields.binned_fields`).
     mass : float
         The pile's mass M (g), from the first snapshot.
+    bottom_vy : numpy.ndarray
+        (n_frames,) mass-weighted mean v_y (cm/s) of the layer that lands first
+        (:func:`analysis.events.bottom_layer_vy`, two mean diameters deep).
     """
 
     steps: np.ndarray
     fields: dict[str, np.ndarray]
     mass: float
+    bottom_vy: np.ndarray
 
 
 def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any], last_step: float,
@@ -76,7 +80,8 @@ def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any], last_st
     refused, whatever part of it is analysed.
     """
     n_bins = bin_edges(params["W"], opts["bin_width"])[0]
-    steps, rows, mass = [], [], float("nan")
+    depth = 4.0 * params["particles"]["radius_mean"]  # the landing layer: two mean diameters
+    steps, rows, bottom_vy, mass = [], [], [], float("nan")
     checked = integrity.checked_frames(run_dir / DUMP, expected)
     frames = (frame_to_lab(fr, params) for fr in checked)
     for fr in itertools.takewhile(lambda f: f.step <= last_step, frames):  # one in memory
@@ -87,13 +92,15 @@ def _stream(run_dir: Path, params: dict[str, Any], opts: dict[str, Any], last_st
             mass = float(fr.mass.sum())
         steps.append(fr.step)
         rows.append(fields)
+        bottom_vy.append(ev.bottom_layer_vy(fr.x, fr.y, fr.vy, fr.mass, params["W"],
+                                            opts["bin_width"], depth))
         for step in frame_steps:
             step(fr, fields)
     for _ in checked:  # the frames past last_step: checked, not analysed
         pass
     stacked = {name: np.array([r[name] for r in rows]).reshape(len(rows), n_bins)
                for name in (*FIELD_NAMES, "s")}
-    return Snapshots(np.array(steps, int), stacked, mass)
+    return Snapshots(np.array(steps, int), stacked, mass, np.array(bottom_vy, float))
 
 
 @dataclass(frozen=True)
@@ -173,6 +180,18 @@ class RunContext:
     def in_steady(self) -> np.ndarray:
         """Per snapshot: whether it lies in the steady window."""
         return self.snapshots.steps >= self.steady_step
+
+    def collision_velocity(self, landings: np.ndarray) -> np.ndarray:
+        """The landing layer's approach speed onto the plate (/ v0) at the start of each of
+        the chosen landings ``landings`` (positions in :attr:`chosen`, each with a t_b):
+        :func:`analysis.events.collision_velocity` from the layer's v_y at t_b."""
+        landings = np.asarray(landings, int)
+        starts = np.array([self.chosen[k].start for k in landings], int)
+        idx_b = self.idx_b[landings]
+        return ev.collision_velocity(
+            self.t[starts], self.snapshots.steps[idx_b] * self.params["timestep"],
+            self.snapshots.bottom_vy[idx_b], self.series["v_plate"][starts],
+            self.params["gravity"]) / self.v0
 
     @cached_property
     def strobe(self) -> np.ndarray:

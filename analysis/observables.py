@@ -149,27 +149,11 @@ class RunSummary(Observable):
 
 class Collisions(Observable):
     """Peak U, the collision velocity (/ v0), the rise lags and the collision period of the
-    steady landings; per frame, the landing layer's mean v_y (cm/s)."""
-
-    def prepare(self, params: dict[str, Any], opts: dict[str, Any]) -> FrameStep:
-        self._width, self._bin_width = params["W"], opts["bin_width"]
-        self._depth = 4.0 * params["particles"]["radius_mean"]  # two mean diameters
-        self._bottom_vy: list[float] = []
-        return self._frame
-
-    def _frame(self, fr: Frame, fields: Mapping[str, np.ndarray]) -> None:
-        self._bottom_vy.append(ev.bottom_layer_vy(fr.x, fr.y, fr.vy, fr.mass, self._width,
-                                                  self._bin_width, self._depth))
+    steady landings."""
 
     def conclude(self, ctx: RunContext) -> Result:
         t, u, steady, period = ctx.t, ctx.u, ctx.chosen, ctx.period
-        ok = ctx.idx_b >= 0
-        idx_b = ctx.idx_b[ok]
-        starts = np.array([c.start for c in steady], int)[ok]
-        v_coll = ev.collision_velocity(
-            t[starts], ctx.snapshots.steps[idx_b] * ctx.params["timestep"],
-            np.array(self._bottom_vy)[idx_b], ctx.series["v_plate"][starts],
-            ctx.params["gravity"]) / ctx.v0
+        v_coll = ctx.collision_velocity(np.nonzero(ctx.idx_b >= 0)[0])
         peaks_t = t[[c.peak for c in steady]]
         lag = np.abs(ev.rise_times(t, u, steady) - peaks_t) if steady else np.array([])
         obs: dict[str, Any] = {
@@ -565,21 +549,12 @@ class Impact(Observable):
     dimensionless): the collision velocity, the plate's impulse over the kick and the
     contact, the surface's rms slope, the rms of the V_y and V_x patterns at t_b and U
     before; scalars ``impact_*``: r of peak U with each and the standardised fit, with
-    block bootstrap errors. Per frame, the landing layer's mean v_y (cm/s), as
-    :class:`Collisions`."""
+    block bootstrap errors."""
 
     files = (IMPACT,)
 
-    def prepare(self, params: dict[str, Any], opts: dict[str, Any]) -> FrameStep:
-        self._width, self._bin_width = params["W"], opts["bin_width"]
+    def prepare(self, params: dict[str, Any], opts: dict[str, Any]) -> None:
         self._n_bins, self._dx = bin_edges(params["W"], opts["bin_width"])
-        self._depth = 4.0 * params["particles"]["radius_mean"]  # two mean diameters
-        self._bottom_vy: list[float] = []
-        return self._frame
-
-    def _frame(self, fr: Frame, fields: Mapping[str, np.ndarray]) -> None:
-        self._bottom_vy.append(ev.bottom_layer_vy(fr.x, fr.y, fr.vy, fr.mass, self._width,
-                                                  self._bin_width, self._depth))
 
     def _table(self, ctx: RunContext, keep: np.ndarray, idx_b: np.ndarray) -> pd.DataFrame:
         t, p, period, v0 = ctx.t, ctx.series["p"], ctx.period, ctx.v0
@@ -590,14 +565,10 @@ class Impact(Observable):
                              for c, stop in zip(chosen, stops, strict=True)],
                             columns=["peak_U", "U_before", "impulse_kick", "impulse_contact",
                                      "contact"])
-        starts = np.array([c.start for c in chosen], int)
         table = pd.DataFrame({
             "t_over_T": t[[c.peak for c in chosen]] / period,
             "peak_U": rows["peak_U"], "U_before": rows["U_before"],
-            "collision_velocity": ev.collision_velocity(
-                t[starts], ctx.snapshots.steps[idx_b] * ctx.params["timestep"],
-                np.array(self._bottom_vy)[idx_b], ctx.series["v_plate"][starts],
-                ctx.params["gravity"]) / v0,
+            "collision_velocity": ctx.collision_velocity(keep),
             "impulse_kick": rows["impulse_kick"] / (ctx.snapshots.mass * v0),
             "impulse_contact": rows["impulse_contact"] / (ctx.snapshots.mass * v0),
             "contact_over_T": rows["contact"] / period, **self._before(ctx, idx_b)})

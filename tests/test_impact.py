@@ -28,6 +28,7 @@ from tests.test_pipeline import (
     V0,
     WIDTH,
     _series,
+    dump_frame,
     write_planted_run,
 )
 
@@ -115,10 +116,7 @@ def _frame(step: int) -> str:
     vy = VY_B[step // SPP]
     rows = [f"{i + 1} 0.1 1.0 {(i % BINS + 0.5) * WIDTH / BINS} {0.5 + 0.2 * (i // BINS)} 0 "
             f"{0.3 * (-1) ** i} {vy} 0" for i in range(BINS * DISKS)]
-    head = ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(rows)),
-            "ITEM: BOX BOUNDS pp fm pp", f"0 {WIDTH}", "-0.3 10", "-0.5 0.5",
-            "ITEM: ATOMS id radius mass x y z vx vy vz"]
-    return "\n".join(head + rows) + "\n"
+    return dump_frame(step, rows)
 
 
 @pytest.fixture(scope="module")

@@ -74,8 +74,14 @@ def _frame(step: int, patterns: dict[int, tuple[np.ndarray, np.ndarray]]) -> str
                 v = vx[b] * (1.0 if layer == 0 else 0.5)
                 rows.append(f"{ident} 0.1 {mass} {x} {y0 + 0.1 * h[b]} 0 {v} {vy} 0")
                 ident += 1
+    return dump_frame(step, rows)
+
+
+def dump_frame(step: int, rows: list[str], width: float = WIDTH) -> str:
+    """One frame of a planted dump: its header and ``rows`` ("id radius mass x y z vx vy
+    vz", cm, g, cm/s) in a box ``width`` cm wide."""
     head = ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(rows)),
-            "ITEM: BOX BOUNDS pp fm pp", f"0 {WIDTH}", "-0.3 10", "-0.5 0.5",
+            "ITEM: BOX BOUNDS pp fm pp", f"0 {width}", "-0.3 10", "-0.5 0.5",
             "ITEM: ATOMS id radius mass x y z vx vy vz"]
     return "\n".join(head + rows) + "\n"
 

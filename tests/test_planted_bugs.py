@@ -18,17 +18,12 @@ import pytest
 
 from analysis import events as ev
 from analysis import flight as fl
+from analysis.context import _snapshot_index
 from analysis.fields import surface_profile
 from analysis.pipeline import analyse_run
 from analysis.waves import LOCK, WAVE_SIGNIFICANCE, classify, pattern_amplitude
 from granwave.formats import SERIES_COLUMNS
-from tests.test_pipeline import OPTS, write_planted_run
-
-try:  # the snapshot index helper moves from analysis.pipeline to analysis.context
-    from analysis.context import _snapshot_index
-except ImportError:  # pragma: no cover - before the move
-    from analysis.pipeline import _snapshot_index
-
+from tests.test_pipeline import OPTS, dump_frame, write_planted_run
 
 # ---- 1. t_b: the last snapshot AT or before a landing's start ---------------------------
 
@@ -245,10 +240,7 @@ def _frame(step: int) -> str:
             rows.append(f"{ident} 0.1 1.0 {XC[b] + (j - 0.5) * 0.1} {1.0 + 0.1 * h[b]} 0 "
                         f"{vx[b]} 0 0")
             ident += 1
-    head = ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(rows)),
-            "ITEM: BOX BOUNDS pp fm pp", f"0 {WIDTH}", "-0.3 10", "-0.5 0.5",
-            "ITEM: ATOMS id radius mass x y z vx vy vz"]
-    return "\n".join(head + rows) + "\n"
+    return dump_frame(step, rows, WIDTH)
 
 
 @pytest.fixture(scope="module")

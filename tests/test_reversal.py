@@ -13,7 +13,16 @@ from analysis import reversal as rv
 from analysis.observables import Reversal
 from analysis.pipeline import analyse_run
 from granwave import formats
-from tests.test_pipeline import DUMP_EVERY, OPTS, PERIODS, SPP, WIDTH, _series, write_planted_run
+from tests.test_pipeline import (
+    DUMP_EVERY,
+    OPTS,
+    PERIODS,
+    SPP,
+    WIDTH,
+    _series,
+    dump_frame,
+    write_planted_run,
+)
 
 D = 0.2  # the planted mean diameter (radius_mean 0.1 in write_planted_run's params)
 
@@ -168,10 +177,7 @@ def _frame(step: int) -> str:
             x = (b + 0.5) * WIDTH / BINS + 0.01 * j
             rows.append(f"{ident} 0.1 1.0 {x} {0.5 + 1.1 * D * j} 0 {v} -10 0")
             ident += 1
-    head = ["ITEM: TIMESTEP", str(step), "ITEM: NUMBER OF ATOMS", str(len(rows)),
-            "ITEM: BOX BOUNDS pp fm pp", f"0 {WIDTH}", "-0.3 10", "-0.5 0.5",
-            "ITEM: ATOMS id radius mass x y z vx vy vz"]
-    return "\n".join(head + rows) + "\n"
+    return dump_frame(step, rows)
 
 
 @pytest.fixture(scope="module")
