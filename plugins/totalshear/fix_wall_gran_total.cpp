@@ -1,6 +1,7 @@
 /* granwave total-shear plugin (GPL-2.0, as LAMMPS): fix wall/gran/total. */
 
 #include "fix_wall_gran_total.h"
+#include "total_shear.h"
 
 #include "atom.h"
 #include "domain.h"
@@ -52,10 +53,7 @@ FixWallGranTotal::FixWallGranTotal(LAMMPS *lmp, int narg, char **arg) :
       wiggle = 1;
       iarg += 3;
     } else if (strcmp(arg[iarg], "history") == 0 && iarg + 1 < narg) {
-      ++iarg;
-      if (strcmp(arg[iarg], "total") == 0) rescale = 0;
-      else if (strcmp(arg[iarg], "rescaled") == 0) rescale = 1;
-      else error->all(FLERR, "fix wall/gran/total: history {} (use total or rescaled)", arg[iarg]);
+      rescale = TotalShear::history_rescales("fix wall/gran/total", arg[++iarg], error);
     } else {
       error->all(FLERR, "fix wall/gran/total: unknown keyword {}", arg[iarg]);
     }
@@ -165,7 +163,8 @@ void FixWallGranTotal::post_force(int /*vflag*/)
       for (int k = 0; k < 3; k++) h[k] = h[k] + dt * vtr[k];
     }
 
-    // shear force, capped at mu |F_n|; only LAMMPS's rule rescales the displacement
+    // shear force, capped at mu |F_n|; only LAMMPS's rule rescales the displacement (in
+    // wall/gran's arithmetic, not the pair style's: total_shear.h says why)
     double fs[3];
     for (int k = 0; k < 3; k++) fs[k] = -kt * h[k];
     const double magfs = sqrt(fs[0] * fs[0] + fs[1] * fs[1] + fs[2] * fs[2]);

@@ -4,6 +4,7 @@
    contact that never reaches the Coulomb limit gets the same numbers to the last bit. */
 
 #include "pair_gran_hooke_total.h"
+#include "total_shear.h"
 
 #include "atom.h"
 #include "comm.h"
@@ -153,7 +154,8 @@ void PairGranHookeTotal::compute(int eflag, int vflag)
       // Coulomb limit: the force is capped at mu |F_n|. The source's rule leaves the
       // displacement as it is (it keeps growing while the contact slides and must come
       // back below mu |F_n| / k_t before the force leaves the cap); LAMMPS's rule
-      // rescales it to the limit.
+      // rescales it to the limit. In gran/hooke/history's arithmetic, not the wall's
+      // (total_shear.h says why the step is not shared).
       const double fs = sqrt(fs1 * fs1 + fs2 * fs2 + fs3 * fs3);
       const double fn = xmu * fabs(ccel * r);
       if (fs > fn) {
@@ -234,10 +236,7 @@ void PairGranHookeTotal::settings(int narg, char **arg)
     if (strcmp(arg[iarg], "limit_damping") == 0) {
       limit_damping = 1;
     } else if (strcmp(arg[iarg], "history") == 0 && iarg + 1 < narg) {
-      ++iarg;
-      if (strcmp(arg[iarg], "total") == 0) rescale = 0;
-      else if (strcmp(arg[iarg], "rescaled") == 0) rescale = 1;
-      else error->all(FLERR, "pair_style gran/hooke/total: history {} (use total or rescaled)", arg[iarg]);
+      rescale = TotalShear::history_rescales("pair_style gran/hooke/total", arg[++iarg], error);
     } else {
       error->all(FLERR, "pair_style gran/hooke/total: unknown keyword {}", arg[iarg]);
     }
