@@ -77,12 +77,17 @@ def point_index(pts: list[Point]) -> dict[tuple[str, int, str], Point]:
     return {(pt.system, pt.seed, pt.key): pt for pt in pts}
 
 
+#: Contact keys added after runs existed: a run records each only where it is not the
+#: default (``shear_history: rescaled``, ``rotation: true``).
+RECORDED_IF_CHANGED = ("shear_history", "rotation")
+
+
 def contact_params(contact: dict[str, Any]) -> dict[str, Any]:
-    """The contact law as a run records it: ``shear_history`` only where it is not the
-    default (``rescaled``), so that runs of the default law keep the parameters, and
-    Snakemake's params trigger, that they had before the key existed."""
-    usual = default("contact", "shear_history")
-    return {k: v for k, v in contact.items() if (k, v) != ("shear_history", usual)}
+    """The contact law as a run records it: :data:`RECORDED_IF_CHANGED` keys only where
+    they are not the default, so that runs of the default law keep the parameters, and
+    Snakemake's params trigger, that they had before the keys existed."""
+    return {k: v for k, v in contact.items()
+            if k not in RECORDED_IF_CHANGED or v != default("contact", k)}
 
 
 def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:

@@ -70,6 +70,18 @@ properties:
           which needs cmake and g++).
         enum: [rescaled, total]
         default: rescaled
+      rotation:
+        description: >
+          Whether the disks spin. true: each disk has its spin and moment of inertia
+          ½ m a² (LAMMPS fix nve/sphere disc, LIGGGHTS fix nve/sphere), so a contact's
+          shear force also torques it and a disk slid on the plate ends rolling at 2/3 of
+          its speed. false: translation only (fix nve): spins stay zero and torques are
+          never integrated, as for disks of infinite moment of inertia, so the shear force
+          only resists the contacts' relative translation and a disk slid on the plate
+          decelerates at μg until it stops. For measuring what rotation does to the
+          observables (bench/model_variants.py), or a cheaper model where it does nothing.
+        type: boolean
+        default: true
   gravity:
     description: Gravitational acceleration g (cm/s²), pointing down (−y).
     type: number
