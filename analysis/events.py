@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import find_peaks
 
 #: The plate force below which the pile counts as in flight, as a fraction of its weight
 #: M g. Measured on the 800-disk runs of bench/convergence.py (Γ = 2, seed 2, 120 periods;
@@ -50,6 +49,9 @@ def collision_times(
     period : float
         Vibration period T (s).
     """
+    from scipy.signal import find_peaks  # here: scipy.signal costs 1.4 s to import, and
+    # every Snakemake job process parses the Snakefile, which imports this module
+
     dt = float(np.median(np.diff(t)))
     peaks, _ = find_peaks(p, height=(1.0 + gamma) * weight,
                           distance=max(1, int(min_separation * period / dt)))

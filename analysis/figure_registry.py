@@ -8,39 +8,44 @@ in :data:`FIGURES`.
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import matplotlib
+from analysis.fields import bin_edges
+from analysis.observables import MIN_BINS
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import pandas as pd  # noqa: E402
+if TYPE_CHECKING:
+    import matplotlib.pyplot as plt
+    import pandas as pd
 
-from analysis import figures as rf  # noqa: E402
-from analysis import landing_figures as lf  # noqa: E402
-from analysis import sweep_figures as sf  # noqa: E402
-from analysis.fields import bin_edges  # noqa: E402
-from analysis.observables import MIN_BINS  # noqa: E402
-
-#: Figure stem → drawing function; each stem is written as PDF and PNG.
-FIGURES: dict[str, Callable[[Path, dict[str, Any], pd.DataFrame], plt.Figure]] = {
-    "fig1_U_t": rf.fig_u_t,
-    "fig2_Vx_spacetime": rf.fig_spacetime,
-    "fig3_U_a": rf.fig_u_a,
-    "fig4_peak_U_collision_velocity": rf.fig_peaks,
-    "fig5_tau": rf.fig_tau,
-    "fig6_phase_diagram": sf.fig_phase,
-    "fig7_c_t": rf.fig_c_t,
-    "fig8_correlations": rf.fig_correlations,
-    "fig9_wave_amplitude": sf.fig_amplitude,
-    "fig10_dispersion": sf.fig_dispersion,
-    "fig11_wave_states": sf.fig_wave_states,
-    "fig12_tube_flights": sf.fig_tube,
-    "fig13_reversal": lf.fig_reversal,
-    "fig14_peak_U_impact": lf.fig_impact,
+#: Figure stem → its drawing function, as "module:function" (each stem is written as PDF
+#: and PNG). Named, not imported: the Snakefile reads the stems and :func:`skipped` in
+#: every job process it starts, and the drawing modules import matplotlib (3 s a process);
+#: only :func:`draw_all` imports them (:func:`drawer`).
+FIGURES: dict[str, str] = {
+    "fig1_U_t": "analysis.figures:fig_u_t",
+    "fig2_Vx_spacetime": "analysis.figures:fig_spacetime",
+    "fig3_U_a": "analysis.figures:fig_u_a",
+    "fig4_peak_U_collision_velocity": "analysis.figures:fig_peaks",
+    "fig5_tau": "analysis.figures:fig_tau",
+    "fig6_phase_diagram": "analysis.sweep_figures:fig_phase",
+    "fig7_c_t": "analysis.figures:fig_c_t",
+    "fig8_correlations": "analysis.figures:fig_correlations",
+    "fig9_wave_amplitude": "analysis.sweep_figures:fig_amplitude",
+    "fig10_dispersion": "analysis.sweep_figures:fig_dispersion",
+    "fig11_wave_states": "analysis.sweep_figures:fig_wave_states",
+    "fig12_tube_flights": "analysis.sweep_figures:fig_tube",
+    "fig13_reversal": "analysis.landing_figures:fig_reversal",
+    "fig14_peak_U_impact": "analysis.landing_figures:fig_impact",
 }
+
+
+def drawer(stem: str) -> Callable[[Path, dict[str, Any], pd.DataFrame], plt.Figure]:
+    """The drawing function ``(results, opts, table) -> Figure`` of figure ``stem``."""
+    module, name = FIGURES[stem].split(":")
+    return getattr(importlib.import_module(module), name)
 
 
 def skipped(cfg: dict[str, Any]) -> dict[str, str]:
@@ -77,6 +82,8 @@ def figure_files(folder: str, skip: dict[str, str] | None = None) -> list[str]:
 
 
 def _save(fig: plt.Figure, folder: Path, stem: str) -> None:
+    import matplotlib.pyplot as plt
+
     folder.mkdir(parents=True, exist_ok=True)
     for ext in ("pdf", "png"):
         fig.savefig(folder / f"{stem}.{ext}", dpi=150, bbox_inches="tight")
@@ -86,7 +93,9 @@ def _save(fig: plt.Figure, folder: Path, stem: str) -> None:
 def draw_all(table_csv: Path, results: Path, out: Path, opts: dict[str, Any],
              skip: dict[str, str] | None = None) -> None:
     """Draw every figure of :data:`FIGURES` into ``out``, except those of ``skip``."""
+    import pandas as pd
+
     table = pd.read_csv(table_csv)
-    for stem, draw in FIGURES.items():
+    for stem in FIGURES:
         if stem not in (skip or {}):
-            _save(draw(results, opts, table), out, stem)
+            _save(drawer(stem)(results, opts, table), out, stem)

@@ -122,7 +122,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import maximum_filter1d
 
 #: Fewer x bins than this let noise pass for a wave (see the module docstring).
 MIN_BINS = 8
@@ -452,6 +451,8 @@ def field_order(spectrum: FoldedSpectrum) -> FieldOrder:
     # within its own band (±h; the order is even about ε = 0 and 1/2), so that neither the
     # tail of the static band nor noise red in time, which fall off monotonically, nor a
     # fluctuation on their slope passes for a line
+    from scipy.ndimage import maximum_filter1d  # here: a slow import the Snakefile skips
+
     h = half_width(k)
     local = maximum_filter1d(order, size=2 * h + 1, axis=1, mode="mirror")
     peaks = np.where((order >= local) & (eps >= 2 * BAND)[None, :], order, 0.0)

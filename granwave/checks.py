@@ -9,9 +9,8 @@ behind them: docs/model.md.
 from __future__ import annotations
 
 import math
+from statistics import NormalDist
 from typing import Any
-
-from scipy.special import erfinv
 
 from granwave import physics
 from granwave.engines import ENGINES, engine
@@ -339,7 +338,7 @@ def _limit_problems(cfg: dict[str, Any]) -> list[str]:
     p = cfg["particles"]
     accept = math.erf(p["radius_cut_sigma"] / math.sqrt(2.0))
     if p["radius_std"] > 0 and accept < MIN_RADIUS_ACCEPTANCE:
-        cut = math.sqrt(2.0) * float(erfinv(MIN_RADIUS_ACCEPTANCE))
+        cut = NormalDist().inv_cdf((1.0 + MIN_RADIUS_ACCEPTANCE) / 2.0)  # √2 erf⁻¹(p)
         problems.append(
             f"config key 'particles.radius_cut_sigma' = {p['radius_cut_sigma']!r} keeps "
             f"{accept:.3g} of the Gaussian's draws (erf(cut/√2)): the packing would redraw "
