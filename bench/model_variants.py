@@ -195,12 +195,12 @@ class Sizes:
 
 
 #: Seconds: every variant (each switch's deck), two seeds (a spread), 30 disks at Γ = 2
-#: and 3, a 10-disk tube at Γ = 3.8, 2 periods after 1 of transient (too short for the
-#: wave and motion classifiers: their states are undetermined), relaxation 0.2 s.
-SMOKE = Sizes(seeds=(1, 2), tube_seeds=(1, 2), main=(2.0, 30), main_gammas=(2.0, 3.0),
+#: and 3, a 10-disk tube at Γ = 3.8 (one seed), 2 periods after 1 of transient (too short
+#: for the wave and motion classifiers: their states are undetermined), relaxation 0.16 s.
+SMOKE = Sizes(seeds=(1, 2), tube_seeds=(1,), main=(2.0, 30), main_gammas=(2.0, 3.0),
               tau_gammas=(2.0, 3.0), r_gammas=(2.0, 3.0), tube_depths=(2,),
               tube_gammas=(3.8,), periods=3, tube_periods=3, transient=1,
-              relax_steps=100_000,
+              relax_steps=80_000,
               analysis=(("min_steady_periods", 1), ("n_collisions", 2)))
 
 

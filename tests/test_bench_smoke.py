@@ -37,7 +37,9 @@ from bench import (
     cross_engine,
     engine,
     fast_vs_default,
+    job_overhead,
     landings,
+    model_variants,
     multistability,
     reanalyse_profile,
     savings,
@@ -60,7 +62,8 @@ RESULTS = BENCH / "results"
 HAS_LIGGGHTS = shutil.which("liggghts") is not None
 #: bench/run_all's steps (its status labels), in order.
 RUN_ALL = ("engine", "analysis_speed", "savings", "bifurcation", "timestep", "cross_engine",
-           "scaling", "tube", "convergence_simulate", "convergence_analyse", "waves_runs")
+           "scaling", "tube", "model_variants", "convergence_simulate", "convergence_analyse",
+           "waves_runs")
 #: Steps that run LIGGGHTS.
 ON_LIGGGHTS = ("engine", "cross_engine")
 #: Scripts tested through main(argv) on the tiny profile, not through run_all.
@@ -68,6 +71,8 @@ ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile")
 #: Scripts that read a finished profile and whose --smoke plants their own input: tested
 #: through main(argv).
 PLANTED = ("multistability", "waves_validation", "landings")
+#: Scripts that measure the repository itself (no engine): tested through main(argv).
+ON_THE_REPO = ("job_overhead",)
 #: Scripts without a smoke mode: only imported here. slurm_single_node needs root, installs
 #: Debian packages and starts the SLURM, munge and MariaDB daemons (about 12 min a run).
 NO_SMOKE: tuple[str, ...] = ("slurm_single_node",)
@@ -76,7 +81,8 @@ HELPERS = ("common", "legacy_waves", "mda_reader")
 #: The stems of the measured results the smoke scripts could write.
 MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifurcation",
             "bifurcation_gamma", "timestep", "timestep_front", "cross_engine", "scaling",
-            "tube", "convergence", "convergence_runs", "fast_vs_default")
+            "tube", "convergence", "convergence_runs", "fast_vs_default", "model_variants",
+            "model_variants_runs", "job_overhead")
 #: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
 PROFILE = {
     "accuracy": 0.02, "seeds": [1],
@@ -183,7 +189,8 @@ def _scripts() -> set[str]:
 def test_every_benchmark_script_has_a_smoke_test():
     """A new bench script without a smoke test (or a renamed one) fails here."""
     tested = {label.split("_simulate")[0].split("_analyse")[0] for label in RUN_ALL}
-    assert _scripts() == tested | set(ON_A_PROFILE) | set(PLANTED) | set(NO_SMOKE)
+    assert _scripts() == (tested | set(ON_A_PROFILE) | set(PLANTED) | set(ON_THE_REPO)
+                          | set(NO_SMOKE))
     assert {p.stem for p in BENCH.glob("*.py")} == _scripts() | set(HELPERS) | {"__init__"}
 
 
@@ -227,6 +234,10 @@ def test_full_sizes_are_valid_configs():
             tube.config(tube.Scene(depth, walls), tube.GAMMAS, tube.Sizes())
     convergence.config()
     waves_runs.config()
+    mv = model_variants.Sizes()
+    for code in mv.variants:
+        for system in mv.systems():
+            model_variants.config(code, system, mv)
 
 
 # ---------------------------------------------------------------- run_all's steps
@@ -340,6 +351,18 @@ def test_convergence_smoke(smoke):
 
 
 @pytest.mark.slow
+def test_model_variants_smoke(smoke):
+    smoke.ran("model_variants")
+    t = smoke.table("model_variants", {"observable", "variant", "label", "n", "seeds", "mean",
+                                       "std", "text", "delta_over_ref_std", "verdict"})
+    assert set(t["variant"]) == {"a", "b", "c", "d", "e"}
+    assert finite(t[t["observable"].str.startswith(("τ/T", "peak U", "engine s"))]["mean"])
+    runs = pd.read_csv(smoke.out / "model_variants_runs.csv")
+    assert runs["failed"].isna().all()
+    assert (smoke.out / "model_variants.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
 def test_waves_runs_smoke(smoke):
     smoke.ran("waves_runs")
     for gamma in waves_runs.GAMMAS:
@@ -395,6 +418,16 @@ def test_landings_smoke(tmp_path):
     assert finite(imp["impact_collision_velocity_mean"]) and finite(rev["rev_fraction"])
     assert (tmp_path / "reversal.png").stat().st_size > 10_000
     assert (tmp_path / "impact.png").stat().st_size > 10_000
+
+
+def test_job_overhead_smoke(tmp_path):
+    """Its --smoke times the Snakefile's imports in fresh processes and counts a profile's
+    jobs from a dry run."""
+    assert job_overhead.main(["--smoke", "--out", str(tmp_path)]) == 0
+    t = read_table(tmp_path, "job_overhead", {"variant", "repeats", "median_s"})
+    assert set(t["variant"]) == set(job_overhead.VARIANTS) and finite(t["median_s"])
+    record = json.loads((tmp_path / "job_overhead.json").read_text())
+    assert record["profiles"][0]["jobs"] > 0
 
 
 def test_waves_validation_smoke(tmp_path):
