@@ -865,6 +865,9 @@ def main(argv: Sequence[str] | None = None) -> int:
                         f"{NAME}, or <out>/out/{NAME})")
     parser.add_argument("--variants", nargs="+", choices=[v.code for v in VARIANTS],
                         help="a subset of the variants (default all; (a) is the reference)")
+    parser.add_argument("--seeds", type=int, nargs="+",
+                        help=f"the main scene's seeds (default {' '.join(map(str, SEEDS))}); "
+                        "a later run with more seeds reuses the finished ones")
     parser.add_argument("--tube-seeds", type=int, nargs="+",
                         help=f"the tube's seeds (default {' '.join(map(str, SEEDS))}): "
                         "the first cut where time is short")
@@ -878,6 +881,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     size = SMOKE if args.smoke else Sizes()
     if args.variants:
         size = replace(size, variants=tuple(dict.fromkeys([REFERENCE, *args.variants])))
+    if args.seeds:
+        size = replace(size, seeds=tuple(args.seeds))
     if args.tube_seeds:
         size = replace(size, tube_seeds=tuple(args.tube_seeds))
     if args.measure:
