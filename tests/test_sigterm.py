@@ -46,9 +46,18 @@ def _processes(work: Path) -> list[tuple[int, list[str]]]:
     return found
 
 
-def _engines_and_packs(work: Path) -> list[tuple[int, list[str]]]:
-    return [(pid, argv) for pid, argv in _processes(work)
-            if Path(argv[0]).name in ENGINES or PACK_CHILD in " ".join(argv)]
+def _engines_and_packs(work: Path, within: float = 0.5) -> list[tuple[int, list[str]]]:
+    """The engines and packs left under ``work`` after up to ``within`` seconds: a signalled
+    engine exits within milliseconds, but on a loaded machine its exit can trail
+    Snakemake's (a run that went on instead would last seconds and write its final files,
+    which the tests check too)."""
+    deadline = time.time() + within
+    while True:
+        left = [(pid, argv) for pid, argv in _processes(work)
+                if Path(argv[0]).name in ENGINES or PACK_CHILD in " ".join(argv)]
+        if not left or time.time() > deadline:
+            return left
+        time.sleep(0.02)
 
 
 def _all_gone(work: Path, within: float = 10.0) -> list[tuple[int, list[str]]]:
