@@ -36,6 +36,7 @@ from bench import (
     convergence,
     cross_engine,
     engine,
+    engine_options,
     fast_vs_default,
     job_overhead,
     landings,
@@ -73,6 +74,8 @@ ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile")
 PLANTED = ("multistability", "waves_validation", "landings")
 #: Scripts that measure the repository itself (no engine): tested through main(argv).
 ON_THE_REPO = ("job_overhead",)
+#: Engine benchmarks tested through main(argv), not in bench/run_all.
+DIRECT = ("engine_options",)
 #: Scripts without a smoke mode: only imported here. slurm_single_node needs root, installs
 #: Debian packages and starts the SLURM, munge and MariaDB daemons (about 12 min a run).
 NO_SMOKE: tuple[str, ...] = ("slurm_single_node",)
@@ -82,7 +85,7 @@ HELPERS = ("common", "legacy_waves", "mda_reader")
 MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifurcation",
             "bifurcation_gamma", "timestep", "timestep_front", "cross_engine", "scaling",
             "tube", "convergence", "convergence_runs", "fast_vs_default", "model_variants",
-            "model_variants_runs", "job_overhead")
+            "model_variants_runs", "job_overhead", "engine_options")
 #: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
 PROFILE = {
     "accuracy": 0.02, "seeds": [1],
@@ -190,7 +193,7 @@ def test_every_benchmark_script_has_a_smoke_test():
     """A new bench script without a smoke test (or a renamed one) fails here."""
     tested = {label.split("_simulate")[0].split("_analyse")[0] for label in RUN_ALL}
     assert _scripts() == (tested | set(ON_A_PROFILE) | set(PLANTED) | set(ON_THE_REPO)
-                          | set(NO_SMOKE))
+                          | set(DIRECT) | set(NO_SMOKE))
     assert {p.stem for p in BENCH.glob("*.py")} == _scripts() | set(HELPERS) | {"__init__"}
 
 
@@ -234,6 +237,10 @@ def test_full_sizes_are_valid_configs():
             tube.config(tube.Scene(depth, walls), tube.GAMMAS, tube.Sizes())
     convergence.config()
     waves_runs.config()
+    eo = engine_options.Sizes()
+    for dt in (*eo.dts, eo.relax_dt):
+        for periods in (eo.periods, eo.warm_periods):
+            engine_options.config(dt, periods, eo)
     mv = model_variants.Sizes()
     for code in mv.variants:
         for system in mv.systems():
@@ -418,6 +425,23 @@ def test_landings_smoke(tmp_path):
     assert finite(imp["impact_collision_velocity_mean"]) and finite(rev["rev_fraction"])
     assert (tmp_path / "reversal.png").stat().st_size > 10_000
     assert (tmp_path / "impact.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_engine_options_smoke(tmp_path):
+    """Its --smoke (30 disks, one round) times every variant against the deck, runs the
+    checks and writes the report; --report rebuilds it without the engine."""
+    assert engine_options.main(["--smoke", "--out", str(tmp_path)]) == 0
+    t = read_table(tmp_path, "engine_options", {"dt", "variant", "steps_per_s", "speedup",
+                   "cpu_speedup", "identical_0p2T", "means_agree", "pair_share"})
+    assert set(engine_options.TIMED) <= set(t["variant"])
+    assert finite(t[["steps_per_s", "speedup", "cpu_speedup", "pair_share"]])
+    checks = {c["check"]: c for c in
+              json.loads((tmp_path / "engine_options.json").read_text())["checks"]}
+    assert not checks["comm vel no"]["ok"]
+    assert checks["omp"]["pair_style"] == "gran/hooke/history/omp"
+    assert checks["omp"]["history_restored"] is False
+    assert engine_options.main(["--smoke", "--out", str(tmp_path), "--report"]) == 0
 
 
 def test_job_overhead_smoke(tmp_path):
