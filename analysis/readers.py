@@ -15,7 +15,14 @@ from pathlib import Path
 
 import numpy as np
 
-from granwave.formats import DUMP_COLUMNS, SERIES_COLUMNS, DumpError, RunFileError, iter_tables
+from granwave.formats import (
+    CONTACT_COLUMNS,
+    DUMP_COLUMNS,
+    SERIES_COLUMNS,
+    DumpError,
+    RunFileError,
+    iter_tables,
+)
 
 __all__ = ["DUMP_COLUMNS", "SERIES_COLUMNS", "DumpError", "Frame", "RunFileError",
            "frame_from_table", "iter_frames", "iter_tables",
@@ -96,7 +103,9 @@ def frame_from_table(step: int, box: list[float], table: np.ndarray) -> Frame:
 
 
 def check_columns(path: str | Path, names: tuple[str, ...]) -> None:
-    if names != DUMP_COLUMNS:
+    """Refuse a dump whose columns are not the vibrate deck's (``DUMP_COLUMNS``, with
+    ``CONTACT_COLUMNS`` after them where ``vibrate.contact_forces`` is on)."""
+    if names not in (DUMP_COLUMNS, DUMP_COLUMNS + CONTACT_COLUMNS):
         raise DumpError(path, f"dump columns {' '.join(names)}, expected "
                               f"{' '.join(DUMP_COLUMNS)}")
 

@@ -150,6 +150,11 @@ def _engine_problems(cfg: dict[str, Any]) -> list[str]:
         elif eng["frame"] == "lab":
             problems.append("config key 'engine.frame' = 'lab' cannot be checkpointed: a "
                             "restarted wiggle restarts its phase (use plate or auto)")
+    if cfg["vibrate"]["contact_forces"] and not rec.contact_forces:
+        able = " or ".join(n for n, e in ENGINES.items() if e.contact_forces)
+        problems.append(f"config key 'vibrate.contact_forces' = true is impossible with "
+                        f"{rec.name}: {rec.contact_forces_why} (use false with {rec.name}, "
+                        f"or engine.name: {able})")
     rule = cfg["contact"]["shear_history"]
     if rule not in rec.shear_histories:
         able = " or ".join(n for n, e in ENGINES.items() if rule in e.shear_histories)

@@ -29,6 +29,10 @@ class Engine:
     #: The contact.shear_history rules it runs, and why not the others.
     shear_histories: tuple[str, ...] = ("rescaled", "total")
     shear_histories_why: str = ""
+    #: Whether its vibrate deck can dump per-disk forces and contacts
+    #: (vibrate.contact_forces), and why not.
+    contact_forces: bool = False
+    contact_forces_why: str = ""
     #: Whether a run can restart from its own checkpoints (vibrate.checkpoint_periods).
     checkpoints: bool = False
     #: The most MPI ranks one run can use (None: any).
@@ -62,12 +66,16 @@ class Engine:
 ENGINES: dict[str, Engine] = {
     "lammps": Engine(
         name="lammps", templates="", suffix=".lmp", gzip_dump=True,
-        frames=("lab", "plate"), checkpoints=True, executable="lmp", wheel="lammps",
+        frames=("lab", "plate"), checkpoints=True, contact_forces=True, executable="lmp",
+        wheel="lammps",
         extra_args=("-nocite",), install="pip install -e . (the pinned lammps wheel)"),
     "liggghts": Engine(
         name="liggghts", templates="liggghts", suffix=".lig", gzip_dump=False,
         frames=("plate",), frames_why="its primitive walls cannot move", max_ranks=1,
         shear_histories=("rescaled",),
+        contact_forces_why=("granwave's LIGGGHTS vibrate deck has no per-disk contact "
+                            "output (its contacts are meshed walls and the deck is kept to "
+                            "what the cross-engine comparison runs)"),
         shear_histories_why=("the total-shear rule is built only as a LAMMPS plugin "
                              "(plugins/totalshear); LIGGGHTS's own tangential history "
                              "resets the stored displacement at the Coulomb limit, and "

@@ -58,6 +58,9 @@ SERIES_COLUMNS = (
 
 #: Per-atom columns the vibrate deck dumps (templates/vibrate.lmp.j2), in order.
 DUMP_COLUMNS = ("id", "radius", "mass", "x", "y", "z", "vx", "vy", "vz")
+#: The columns ``vibrate.contact_forces: true`` adds after :data:`DUMP_COLUMNS`: the
+#: disk's horizontal force (dyn), its disk-disk contacts and its plate contact (0 or 1).
+CONTACT_COLUMNS = ("fx", "c_contacts", "v_plate_contact")
 
 
 def recompute_hint(path: str | Path) -> str:

@@ -90,6 +90,18 @@ def contact_params(contact: dict[str, Any]) -> dict[str, Any]:
             if k not in RECORDED_IF_CHANGED or v != default("contact", k)}
 
 
+#: Vibrate keys added after runs existed: recorded only where not the default.
+VIBRATE_RECORDED_IF_CHANGED = ("contact_forces",)
+
+
+def vibrate_record(vib: dict[str, Any]) -> dict[str, Any]:
+    """The ``vibrate`` section as a run records it: :data:`VIBRATE_RECORDED_IF_CHANGED`
+    keys only where they are not the default, so that default runs keep the parameters
+    (and Snakemake's params trigger) they had before the keys existed."""
+    return {k: v for k, v in vib.items()
+            if k not in VIBRATE_RECORDED_IF_CHANGED or v != default("vibrate", k)}
+
+
 def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
     """Everything that determines the relaxed pile of ``system`` and ``seed`` (not Γ, f)."""
     sysc = cfg["systems"][system]
@@ -135,7 +147,7 @@ def vibrate_params(cfg: dict[str, Any], point: Point) -> dict[str, Any]:
             "series_every": max(1, round(vib["series_interval"] / params["timestep"])),
             "dump_every": max(1, spp // vib["dumps_per_period"]),
             "checkpoint_every": round(vib["checkpoint_periods"] * spp),
-            "vibrate": dict(vib),
+            "vibrate": vibrate_record(vib),
         }
     )
     return params

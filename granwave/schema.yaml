@@ -156,6 +156,17 @@ properties:
         type: integer
         minimum: 1
         default: 40
+      contact_forces:
+        description: >
+          Opt-in (issue 20, item 1): each snapshot also carries every disk's horizontal
+          force fx (dyn; all its contacts, the plate's friction included: gravity is
+          vertical) and its contact count, c_contacts (disk-disk overlaps, LAMMPS compute
+          contact/atom) and v_plate_contact (1 where the disk overlaps the plate, y - a
+          below the plate, the wall's own contact test), for bench/contact_rate.py
+          (analysis/contact_rate.py). Recorded in a run's parameters only when true.
+          LAMMPS only.
+        type: boolean
+        default: false
       checkpoint_periods:
         description: >
           Write an engine restart every this many periods (0: never). A killed run started
