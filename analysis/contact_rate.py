@@ -239,8 +239,9 @@ def closure(zj: np.ndarray, measured: np.ndarray, z: np.ndarray, z_plate: np.nda
 class RunContactRate:
     """:func:`run_contact_rate`'s result: the steady frames' ``t`` (s), ``phase`` (in
     periods), ``period`` (index), ``in_flight``, their :class:`FrameRates` (``rates``) and
-    ``measured`` dU/dt (cm/s²); ``phase_table`` (:func:`phase_means` of z, z_plate, zj,
-    measured and the z-weighted j); ``flight`` (:class:`Closure`); ``v0`` (cm/s) and
+    ``measured`` dU/dt (cm/s²), ``u`` (the series' U at the frames, cm/s);
+    ``phase_table`` (:func:`phase_means` of z, z_plate, zj, measured and the z-weighted
+    j); ``flight`` (:class:`Closure`); ``v0`` (cm/s) and
     ``period_s`` (s) to normalise (a rate × T / v0 is in v0 per period)."""
 
     t: np.ndarray
@@ -249,6 +250,7 @@ class RunContactRate:
     in_flight: np.ndarray
     rates: FrameRates
     measured: np.ndarray
+    u: np.ndarray
     phase_table: dict[str, np.ndarray]
     flight: Closure
     v0: float
@@ -283,7 +285,39 @@ def run_contact_rate(run: str | Path, transient_periods: float, n_bins: int | No
                                                weights=sub.z).items() if k != "count"})
     return RunContactRate(
         t=tk, phase=np.mod(tk * f, 1.0), period=period, in_flight=flying[keep], rates=sub,
-        measured=measured[keep], phase_table=table,
+        measured=measured[keep], u=np.interp(tk, series["t"], series["U"]),
+        phase_table=table,
         flight=closure(sub.zj, measured[keep], sub.z, sub.z_plate, flying[keep], period,
                        n_blocks),
         v0=params["peak_plate_speed"], period_s=1.0 / f)
+
+
+def phase_bins(phase: np.ndarray, n_bins: int) -> np.ndarray:
+    """The phase bin (0 … n_bins − 1) of each frame's phase (in periods), as
+    :func:`phase_means` bins them."""
+    return np.mod(np.floor(np.asarray(phase) * n_bins + 1e-6).astype(int), n_bins)
+
+
+def phase_closure(zj: np.ndarray, measured: np.ndarray, bins: np.ndarray,
+                  in_flight: np.ndarray, period_index: np.ndarray, n_blocks: int = N_BLOCKS
+                  ) -> tuple[float, float]:
+    """The closure of the phase-resolved means: over the flight frames, the mean z·j and
+    the mean measured dU/dt (cm/s²) of each phase bin (``bins`` per frame); returns
+    (rms over the bins of their difference / rms of the measured bin means, its
+    block-jackknife error over blocks of consecutive periods). Where a single frame's
+    z·j (an instant) and the series' central difference (a mean over ±1 series row)
+    differ by the contacts' change within a row, the means over periods show whether
+    the decomposition is biased at any phase."""
+    ok = np.asarray(in_flight, dtype=bool) & np.isfinite(zj) & np.isfinite(measured)
+
+    def rel(mask: np.ndarray) -> float:
+        sel = ok & mask
+        used = np.unique(bins[sel])
+        if used.size == 0:
+            return float("nan")
+        a = np.array([np.mean(zj[sel & (bins == b)]) for b in used])
+        m = np.array([np.mean(measured[sel & (bins == b)]) for b in used])
+        return float(np.sqrt(np.mean((a - m) ** 2) / np.mean(m ** 2)))
+
+    everything = np.ones(len(zj), dtype=bool)
+    return rel(everything), jackknife(rel, np.asarray(period_index), n_blocks)

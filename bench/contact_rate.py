@@ -62,6 +62,12 @@ PROFILE = ROOT / "config" / "contacts.yaml"
 FROM_RUN = ("wave_state", "tau_over_T", "tau_decay_over_T", "tau_floor_over_T", "peak_U")
 
 
+#: The default profile's wave states of the main runs at f = 10 Hz (seed 1, 60 periods;
+#: README): a 34-period run keeps too few steady periods for the classifier's own call.
+DEFAULT_STATES = {1.5: "none", 2.0: "f/2", 2.5: "f/2", 3.0: "f/2", 3.5: "f/2", 4.0: "f/4",
+                  4.5: "none"}
+
+
 def smoke_raw() -> dict[str, Any]:
     return {"systems": {"main": {"W": 2.0, "N": 40, "Gamma": [2.0, 3.0], "f": [10.0]}},
             "relax": {"steps": 300000},
@@ -111,6 +117,10 @@ def measure(cfg: dict[str, Any], point: Point, run: Path, transient: float
                        np.ones_like(res.in_flight), res.period)
     contact = cr.closure(res.rates.zj, res.measured, res.rates.z, res.rates.z_plate,
                          ~res.in_flight, res.period)
+    n_bins = len(res.phase_table["phase"])
+    bins = cr.phase_bins(res.phase, n_bins)
+    phase_rel, phase_rel_err = cr.phase_closure(res.rates.zj, res.measured, bins,
+                                                res.in_flight, res.period)
     row: dict[str, Any] = {
         "Gamma": point.gamma, "f": point.f, "seed": point.seed,
         "steady_periods": int(np.unique(res.period).size),
@@ -120,8 +130,13 @@ def measure(cfg: dict[str, Any], point: Point, run: Path, transient: float
         "zj_flight_v0_per_T": fl.zj * scale, "zj_flight_err_v0_per_T": fl.zj_err * scale,
         "dUdt_flight_v0_per_T": fl.measured * scale,
         "dUdt_flight_err_v0_per_T": fl.measured_err * scale,
+        "U_flight_over_v0": float(np.mean(res.u[res.in_flight])) / res.v0,
+        # the relative decay rate over the flight: -mean(z j) / mean(U), per T
+        "decay_rate_flight_per_T": -fl.zj / float(np.mean(res.u[res.in_flight]))
+        * res.period_s,
         "closure_rel_err": fl.rel_err, "closure_rel_err_err": fl.rel_err_err,
         "closure_bias": fl.bias, "closure_r": fl.r,
+        "closure_phase_rel_err": phase_rel, "closure_phase_rel_err_err": phase_rel_err,
         "closure_rel_err_period": whole.rel_err, "closure_r_period": whole.r,
         "z_contact": contact.z, "j_contact_over_g": contact.j / g,
         "zj_contact_v0_per_T": contact.zj * scale,
@@ -140,10 +155,8 @@ def measure(cfg: dict[str, Any], point: Point, run: Path, transient: float
                           "zj_sem_v0_per_T": tab["zj_sem"] * scale,
                           "dUdt_v0_per_T": tab["measured"] * scale,
                           "dUdt_sem_v0_per_T": tab["measured_sem"] * scale})
-    phase["flight_share"] = [float(np.mean(res.in_flight[
-        np.mod(np.floor(res.phase * len(phase) + 1e-6).astype(int), len(phase)) == b]))
-        if np.any(np.mod(np.floor(res.phase * len(phase) + 1e-6).astype(int),
-                         len(phase)) == b) else np.nan for b in range(len(phase))]
+    phase["flight_share"] = [float(np.mean(res.in_flight[bins == b])) if np.any(bins == b)
+                             else np.nan for b in range(n_bins)]
     return row, phase
 
 
@@ -180,8 +193,8 @@ def figure(phase: pd.DataFrame, path: Path) -> None:
 def answer(table: pd.DataFrame) -> str:
     """Which factor, z or j, carries the change of the flight's decay rate between the
     wave runs (f/2) and the others, from the numbers."""
-    waves = table[table["wave_state"].astype(str) == "f/2"]
-    others = table[table["wave_state"].astype(str) != "f/2"]
+    state = table["state"].astype(str)
+    waves, others = table[state == "f/2"], table[state != "f/2"]
     if waves.empty or others.empty:
         waves, others = table.iloc[:1], table.iloc[-1:]
     lines = []
@@ -190,8 +203,11 @@ def answer(table: pd.DataFrame) -> str:
             rz = o["z_flight"] / w["z_flight"]
             rj = o["j_flight_over_g"] / w["j_flight_over_g"]
             rr = o["zj_flight_v0_per_T"] / w["zj_flight_v0_per_T"]
-            lines.append(f"- Γ = {o['Gamma']:g} ({o['wave_state']}) against Γ = "
-                         f"{w['Gamma']:g} ({w['wave_state']}): flight decay rate × {rr:.2f}, "
+            rl = o["decay_rate_flight_per_T"] / w["decay_rate_flight_per_T"]
+            ru = o["U_flight_over_v0"] / w["U_flight_over_v0"]
+            lines.append(f"- Γ = {o['Gamma']:g} ({o['state']}) against Γ = "
+                         f"{w['Gamma']:g} ({w['state']}): relative decay rate −z·j/U × "
+                         f"{rl:.2f} (dU/dt × {rr:.2f}, U × {ru:.2f}), "
                          f"z × {rz:.2f}, j × {rj:.2f} → "
                          f"{'z' if abs(np.log(abs(rz))) > abs(np.log(abs(rj))) else 'j'} "
                          f"changes more")
@@ -234,13 +250,20 @@ def main(argv: list[str] | None = None) -> int:
     with ThreadPoolExecutor(max_workers=2) as pool:
         done = list(pool.map(one, points))
     table = pd.DataFrame([r for r, _ in done])
+    # the run's own wave state where its classifier decided, else the default profile's
+    table["state_default_profile"] = [DEFAULT_STATES.get(float(g), "") for g in table["Gamma"]]
+    table["state"] = [s if s in ("f/2", "f/4", "other", "none") else d for s, d in
+                      zip(table["wave_state"].astype(str), table["state_default_profile"],
+                          strict=True)]
     phase = pd.concat([p for _, p in done], ignore_index=True)
     phase.to_csv(out / "contact_rate_phase.csv", index=False)
     figure(phase, out / "contact_rate.png")
-    cols = ["Gamma", "wave_state", "steady_periods", "flight_share", "z_flight",
+    cols = ["Gamma", "wave_state", "state", "steady_periods", "flight_share", "z_flight",
             "z_flight_err", "z_plate_flight", "j_flight_over_g", "j_flight_err_over_g",
-            "zj_flight_v0_per_T", "dUdt_flight_v0_per_T", "closure_rel_err",
-            "closure_rel_err_err", "closure_r", "closure_rel_err_period", "z_contact",
+            "zj_flight_v0_per_T", "dUdt_flight_v0_per_T", "U_flight_over_v0",
+            "decay_rate_flight_per_T", "closure_rel_err",
+            "closure_rel_err_err", "closure_r", "closure_bias", "closure_phase_rel_err",
+            "closure_phase_rel_err_err", "closure_rel_err_period", "z_contact",
             "j_contact_over_g", "tau_decay_over_T", "engine_wall_s"]
     summary = "\n".join([
         "# dU/dt = z · j: contact rate × deceleration per contact (issue 20, item 1)",

@@ -115,6 +115,12 @@ def test_dump_reader_phase_means_and_closure(tmp_path):
     assert exact.rel_err == 0.0 and exact.r == pytest.approx(1.0)
     assert exact.j * exact.z == pytest.approx(exact.zj)
     assert good.rel_err < 0.1 and np.isfinite(good.rel_err_err)
+    rel, rel_err = cr.phase_closure(rates.zj, rates.zj, cr.phase_bins(t * f, n_bins),
+                                    flying, period)
+    assert rel == 0.0 and rel_err == 0.0
+    rel, _ = cr.phase_closure(2 * rates.zj, rates.zj, cr.phase_bins(t * f, n_bins),
+                              flying, period)
+    assert rel == pytest.approx(1.0)
     bad_mass = cr.read_frame_rates(path)  # same frames, mass not divided
     zj_bad = bad_mass.zj * 7.0
     bad = cr.closure(zj_bad, measured, rates.z, rates.z_plate, flying, period)
