@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from analysis.events import FLIGHT_FRACTION
+from analysis.events import FLIGHT_FRACTION, collisions
 from granwave.formats import CONTACT_COLUMNS, DUMP_COLUMNS, DumpError, iter_tables
 
 #: Blocks of consecutive steady periods for the block errors.
@@ -253,6 +253,8 @@ class RunContactRate:
     u: np.ndarray
     phase_table: dict[str, np.ndarray]
     flight: Closure
+    in_decay: np.ndarray
+    decay: Closure
     v0: float
     period_s: float
 
@@ -283,12 +285,21 @@ def run_contact_rate(run: str | Path, transient_periods: float, n_bins: int | No
                              "measured": measured[keep]}, f, n_bins)
     table.update({k: v for k, v in phase_means(tk, {"j": sub.j}, f, n_bins,
                                                weights=sub.z).items() if k != "count"})
+    weight = mass * params["gravity"]
+    events = collisions(series["t"], series["p"], series["U"], weight, params["Gamma"],
+                        1.0 / f)
+    decaying = np.zeros(len(t), dtype=bool)
+    for a, b in zip(events[:-1], events[1:], strict=True):
+        decaying |= (t >= series["t"][a.u_peak]) & (t <= series["t"][b.start])
     return RunContactRate(
         t=tk, phase=np.mod(tk * f, 1.0), period=period, in_flight=flying[keep], rates=sub,
         measured=measured[keep], u=np.interp(tk, series["t"], series["U"]),
         phase_table=table,
         flight=closure(sub.zj, measured[keep], sub.z, sub.z_plate, flying[keep], period,
                        n_blocks),
+        in_decay=decaying[keep],
+        decay=closure(sub.zj, measured[keep], sub.z, sub.z_plate, decaying[keep], period,
+                      n_blocks),
         v0=params["peak_plate_speed"], period_s=1.0 / f)
 
 

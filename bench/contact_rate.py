@@ -51,6 +51,7 @@ from granwave.formats import (  # noqa: E402
     PARAMS,
     RELAX_DIR,
     RELAX_RESTART,
+    RELAX_SUMMARY,
     SUMMARY,
     read_json,
 )
@@ -123,7 +124,7 @@ def measure(cfg: dict[str, Any], point: Point, run: Path, transient: float
                                                 res.in_flight, res.period)
     row: dict[str, Any] = {
         "Gamma": point.gamma, "f": point.f, "seed": point.seed,
-        "steady_periods": int(np.unique(res.period).size),
+        "steady_periods": int(np.floor(res.t.max() / res.period_s - transient + 1e-9)),
         "flight_share": float(np.mean(res.in_flight)), "flight_frames": fl.n_frames,
         "z_flight": fl.z, "z_flight_err": fl.z_err, "z_plate_flight": fl.z_plate,
         "j_flight_over_g": fl.j / g, "j_flight_err_over_g": fl.j_err / g,
@@ -131,9 +132,23 @@ def measure(cfg: dict[str, Any], point: Point, run: Path, transient: float
         "dUdt_flight_v0_per_T": fl.measured * scale,
         "dUdt_flight_err_v0_per_T": fl.measured_err * scale,
         "U_flight_over_v0": float(np.mean(res.u[res.in_flight])) / res.v0,
+        "U_flight_cm_s": float(np.mean(res.u[res.in_flight])),
         # the relative decay rate over the flight: -mean(z j) / mean(U), per T
         "decay_rate_flight_per_T": -fl.zj / float(np.mean(res.u[res.in_flight]))
         * res.period_s,
+        # per contact: the share of U one contact takes per T, -j/U (so rate = z k)
+        "k_flight_per_T": -fl.j / float(np.mean(res.u[res.in_flight])) * res.period_s,
+        # from each landing's U peak to the next landing's start: U's decay (as U_a's)
+        "decay_share": float(np.mean(res.in_decay)), "z_decay": res.decay.z,
+        "z_decay_err": res.decay.z_err, "z_plate_decay": res.decay.z_plate,
+        "j_decay_over_g": res.decay.j / g, "j_decay_err_over_g": res.decay.j_err / g,
+        "U_decay_cm_s": float(np.mean(res.u[res.in_decay])),
+        "decay_rate_decay_per_T": -res.decay.zj / float(np.mean(res.u[res.in_decay]))
+        * res.period_s,
+        "k_decay_per_T": -res.decay.j / float(np.mean(res.u[res.in_decay])) * res.period_s,
+        "closure_decay_rel_err": res.decay.rel_err,
+        "closure_decay_rel_err_err": res.decay.rel_err_err,
+        "closure_decay_bias": res.decay.bias,
         "closure_rel_err": fl.rel_err, "closure_rel_err_err": fl.rel_err_err,
         "closure_bias": fl.bias, "closure_r": fl.r,
         "closure_phase_rel_err": phase_rel, "closure_phase_rel_err_err": phase_rel_err,
@@ -183,14 +198,18 @@ def figure(phase: pd.DataFrame, path: Path) -> None:
     axes[2, 0].set_ylabel("dU/dt (v0 per T)")
     axes[0, 0].legend(fontsize=7)
     axes[2, 0].legend(fontsize=7)
-    for ax in axes[2]:
-        ax.set_yscale("symlog", linthresh=1.0)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def answer(table: pd.DataFrame) -> str:
+    return "\n".join(["Over the flight (p ≤ 0.05 M g):", _answer(table, "flight"), "",
+                      "From each U peak to the next landing's start (U's decay):",
+                      _answer(table, "decay")])
+
+
+def _answer(table: pd.DataFrame, window: str) -> str:
     """Which factor, z or j, carries the change of the flight's decay rate between the
     wave runs (f/2) and the others, from the numbers."""
     state = table["state"].astype(str)
@@ -200,18 +219,25 @@ def answer(table: pd.DataFrame) -> str:
     lines = []
     for _, o in others.iterrows():
         for _, w in waves.iterrows():
-            rz = o["z_flight"] / w["z_flight"]
-            rj = o["j_flight_over_g"] / w["j_flight_over_g"]
-            rr = o["zj_flight_v0_per_T"] / w["zj_flight_v0_per_T"]
-            rl = o["decay_rate_flight_per_T"] / w["decay_rate_flight_per_T"]
-            ru = o["U_flight_over_v0"] / w["U_flight_over_v0"]
+            rz = o[f"z_{window}"] / w[f"z_{window}"]
+            rk = o[f"k_{window}_per_T"] / w[f"k_{window}_per_T"]
+            rj = o[f"j_{window}_over_g"] / w[f"j_{window}_over_g"]
+            rl = (o[f"decay_rate_{window}_per_T"]
+                  / w[f"decay_rate_{window}_per_T"])
+            ru = o[f"U_{window}_cm_s"] / w[f"U_{window}_cm_s"]
             lines.append(f"- Γ = {o['Gamma']:g} ({o['state']}) against Γ = "
                          f"{w['Gamma']:g} ({w['state']}): relative decay rate −z·j/U × "
-                         f"{rl:.2f} (dU/dt × {rr:.2f}, U × {ru:.2f}), "
-                         f"z × {rz:.2f}, j × {rj:.2f} → "
-                         f"{'z' if abs(np.log(abs(rz))) > abs(np.log(abs(rj))) else 'j'} "
-                         f"changes more")
+                         f"{rl:.2f} = z × {rz:.2f} times −j/U × {rk:.2f} (j × {rj:.2f}, U × "
+                         f"{ru:.2f}, both in CGS) → "
+                         f"{'z' if abs(np.log(abs(rz))) > abs(np.log(abs(rk))) else '−j/U'}"
+                         f" changes more")
     return "\n".join(lines)
+
+
+def profile_name(args) -> str:
+    """The profile as the results name it: relative to the repository where inside it."""
+    path = Path(args.config).resolve()
+    return str(path.relative_to(ROOT)) if path.is_relative_to(ROOT) else str(path)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -237,6 +263,9 @@ def main(argv: list[str] | None = None) -> int:
     t0 = time.perf_counter()
     restart = relax_pile(cfg, system, seed, work)
     relax_s = time.perf_counter() - t0
+    summary_file = restart.parent / RELAX_SUMMARY
+    if summary_file.exists():  # the relaxation's own time, also where it was reused
+        relax_s = float(read_json(summary_file).get("wall_s", relax_s))
     points = [Point(system, seed, g, f) for f in sysc["f"] for g in sysc["Gamma"]]
 
     def one(pt: Point) -> tuple[dict[str, Any], pd.DataFrame]:
@@ -261,19 +290,24 @@ def main(argv: list[str] | None = None) -> int:
     cols = ["Gamma", "wave_state", "state", "steady_periods", "flight_share", "z_flight",
             "z_flight_err", "z_plate_flight", "j_flight_over_g", "j_flight_err_over_g",
             "zj_flight_v0_per_T", "dUdt_flight_v0_per_T", "U_flight_over_v0",
-            "decay_rate_flight_per_T", "closure_rel_err",
+            "decay_rate_flight_per_T", "k_flight_per_T", "closure_rel_err",
             "closure_rel_err_err", "closure_r", "closure_bias", "closure_phase_rel_err",
             "closure_phase_rel_err_err", "closure_rel_err_period", "z_contact",
-            "j_contact_over_g", "tau_decay_over_T", "engine_wall_s"]
+            "j_contact_over_g", "decay_share", "z_decay", "z_decay_err", "z_plate_decay",
+            "j_decay_over_g", "j_decay_err_over_g", "decay_rate_decay_per_T",
+            "k_decay_per_T", "closure_decay_rel_err", "closure_decay_rel_err_err",
+            "closure_decay_bias", "tau_decay_over_T", "engine_wall_s"]
     summary = "\n".join([
         "# dU/dt = z · j: contact rate × deceleration per contact (issue 20, item 1)",
         "",
-        f"Profile {args.config if not args.smoke else 'smoke'}: {sysc['N']} disks, W = "
+        f"Profile {profile_name(args) if not args.smoke else 'smoke'}: {sysc['N']} disks, W = "
         f"{sysc['W']:g} cm, f = {sysc['f']}, dt = {cfg['timestep']:g} s, "
         f"{cfg['vibrate']['periods']:g} periods, steady from {transient:g} T. Relax "
         f"{relax_s:.0f} s; engine wall per point in the table (two at a time). z: contacts "
         "per disk (disk–disk + plate); j: mean sign(v_x) f_x/m per contact, in g; rates "
-        "in v0 per T (U is in v0); flight: p ≤ 0.05 M g. closure_rel_err: rms(z·j − "
+        "in v0 per T (U is in v0); decay_rate = −z·j/U over the flight (means over its frames), "
+        "per T, = z k with k = −j/U the share of U one contact removes per T; flight: "
+        "p ≤ 0.05 M g. closure_rel_err: rms(z·j − "
         "dU/dt)/rms(dU/dt) over the flight frames of the steady periods (± jackknife over "
         "5 blocks of periods); _period: over all steady frames.",
         "",
@@ -283,7 +317,7 @@ def main(argv: list[str] | None = None) -> int:
         answer(table) if len(table) > 1 else "(one point)",
     ])
     write_results("contact_rate", table, summary,
-                  extra={"profile": str(args.config), "smoke": args.smoke,
+                  extra={"profile": profile_name(args), "smoke": args.smoke,
                          "relax_s": relax_s, "phase": phase.to_dict("records")}, out=out)
     print(summary)
     return 0
