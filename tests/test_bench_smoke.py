@@ -33,6 +33,7 @@ from analysis import pipeline, sweep
 from bench import (
     analysis_speed,
     bifurcation,
+    contact_rate,
     convergence,
     cross_engine,
     engine,
@@ -75,7 +76,7 @@ PLANTED = ("multistability", "waves_validation", "landings")
 #: Scripts that measure the repository itself (no engine): tested through main(argv).
 ON_THE_REPO = ("job_overhead",)
 #: Engine benchmarks tested through main(argv), not in bench/run_all.
-DIRECT = ("engine_options",)
+DIRECT = ("engine_options", "contact_rate")
 #: Scripts without a smoke mode: only imported here. slurm_single_node needs root, installs
 #: Debian packages and starts the SLURM, munge and MariaDB daemons (about 12 min a run).
 NO_SMOKE: tuple[str, ...] = ("slurm_single_node",)
@@ -85,7 +86,8 @@ HELPERS = ("common", "legacy_waves", "mda_reader")
 MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifurcation",
             "bifurcation_gamma", "timestep", "timestep_front", "cross_engine", "scaling",
             "tube", "convergence", "convergence_runs", "fast_vs_default", "model_variants",
-            "model_variants_runs", "job_overhead", "engine_options")
+            "model_variants_runs", "job_overhead", "engine_options", "contact_rate",
+            "contact_rate_phase")
 #: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
 PROFILE = {
     "accuracy": 0.02, "seeds": [1],
@@ -442,6 +444,18 @@ def test_engine_options_smoke(tmp_path):
     assert checks["omp"]["pair_style"] == "gran/hooke/history/omp"
     assert checks["omp"]["history_restored"] is False
     assert engine_options.main(["--smoke", "--out", str(tmp_path), "--report"]) == 0
+
+
+@pytest.mark.slow
+def test_contact_rate_smoke(tmp_path):
+    """Its --smoke (40 disks, one period, Γ = 2 and 3, vibrate.contact_forces on) measures
+    z, j and the closure and writes the tables and the figure."""
+    assert contact_rate.main(["--smoke", "--out", str(tmp_path)]) == 0
+    t = read_table(tmp_path, "contact_rate", {"Gamma", "z_contact", "closure_rel_err_period"})
+    assert set(t["Gamma"]) == {2.0, 3.0}
+    assert (t["z_contact"] > 0).all() and finite(t["closure_rel_err_period"])
+    assert (tmp_path / "contact_rate_phase.csv").stat().st_size > 0
+    assert (tmp_path / "contact_rate.png").stat().st_size > 10_000
 
 
 def test_job_overhead_smoke(tmp_path):
