@@ -107,7 +107,8 @@ def check_columns(path: str | Path, names: tuple[str, ...]) -> None:
     ``CONTACT_COLUMNS`` after them where ``vibrate.contact_forces`` is on)."""
     if names not in (DUMP_COLUMNS, DUMP_COLUMNS + CONTACT_COLUMNS):
         raise DumpError(path, f"dump columns {' '.join(names)}, expected "
-                              f"{' '.join(DUMP_COLUMNS)}")
+                              f"{' '.join(DUMP_COLUMNS)} (and {' '.join(CONTACT_COLUMNS)} "
+                              "after them with vibrate.contact_forces)")
 
 
 def iter_frames(path: str | Path, complete: bool = False) -> Iterator[Frame]:
