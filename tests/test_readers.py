@@ -44,3 +44,15 @@ def test_damaged_frame_in_the_middle_raises(vibrated, tmp_path):
     bad.write_bytes(gzip.compress("ITEM: TIMESTEP\n".join(frames).encode()))
     with pytest.raises(DumpError):
         list(iter_frames(bad))
+
+
+def test_a_dump_with_other_columns_is_refused_by_name(vibrated, tmp_path):
+    """Another deck's column set (here vx and vy swapped) is refused, naming the columns
+    expected with and without vibrate.contact_forces; never read with columns mixed up."""
+    text = gzip.open(vibrated / "dump.lammpstrj.gz", "rt").read()
+    text = text.replace("ITEM: ATOMS id radius mass x y z vx vy vz",
+                        "ITEM: ATOMS id radius mass x y z vy vx vz")
+    bad = tmp_path / "swapped.lammpstrj.gz"
+    bad.write_bytes(gzip.compress(text.encode()))
+    with pytest.raises(DumpError, match=r"vy vx vz, expected .* vx vy vz \(and fx c_contacts"):
+        list(iter_frames(bad))
