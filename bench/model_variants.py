@@ -47,8 +47,12 @@ The whole study (30 piles, 90 main points, 75 tube points) then projects to 177 
 one seed (seed 1: its classes have no seed spread, so its verdicts compare the classes
 themselves, and the period-1 share gets none): its three seeds would make it 102 min
 (``--tube-seeds 1 2 3``). Every run prints the projection of what it still has to do.
+On the idle machine (2026-12-21) variant (a)'s main points took 143–159 s of engine time
+each (3.3–3.6 s a period, 1.4–1.5e4 steps/s), 1.45× the projection: the main scene is
+then about 120 min on 2 cores and the study about 130; ``--seeds 1 2`` brings it to about
+85 (re-measure with ``--measure`` on an idle machine).
 
-    .venv/bin/python bench/model_variants.py                  # the study, ~89 min on 2 cores
+    .venv/bin/python bench/model_variants.py                  # the study, ~130 min on 2 cores
     .venv/bin/python bench/model_variants.py --measure        # re-measure the cost (~30 s)
     .venv/bin/python bench/model_variants.py --smoke --out DIR   # ~40 s
 
