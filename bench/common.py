@@ -18,7 +18,7 @@ import pandas as pd
 
 from decks import stages
 from granwave.config import load_config
-from granwave.formats import PACK_DATA, PACK_META, RELAX_DIR, RELAX_RESTART
+from granwave.formats import PACK_DATA, PACK_META, RELAX_DIR, RELAX_RESTART, read_json
 from granwave.plan import Point, relax_params, vibrate_params
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -63,6 +63,17 @@ def vibrate_point(cfg: dict[str, Any], restart: Path, gamma: float, f: float,
                   workdir: Path) -> dict[str, Any]:
     """Vibrate the relaxed ``bench`` pile at (Γ, f); the run summary."""
     return stages.vibrate(vibrate_params(cfg, Point("bench", 1, gamma, f)), restart, workdir)
+
+
+def made_with(path: Path, params: dict[str, Any]) -> bool:
+    """Whether the record at ``path`` (a params.json, or a record with a ``params`` entry)
+    exists and was made with ``params``: a run of other sizes or another contact law in the
+    same folder is not reused."""
+    if not path.exists():
+        return False
+    stored = read_json(path)
+    stored = stored.get("params", stored)
+    return stored == json.loads(json.dumps(params))
 
 
 def machine() -> dict[str, Any]:

@@ -23,7 +23,6 @@ analysis/pipeline.py (wave state, τ, τ_decay). Writes::
 
 from __future__ import annotations
 
-import json
 import sys
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -42,7 +41,13 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from analysis import contact_rate as cr  # noqa: E402
 from analysis.pipeline import analyse_run  # noqa: E402
-from bench.common import bench_parser, output_dir, runs_dir, write_results  # noqa: E402
+from bench.common import (  # noqa: E402
+    bench_parser,
+    made_with,
+    output_dir,
+    runs_dir,
+    write_results,
+)
 from decks import stages  # noqa: E402
 from granwave.config import load_config, read_config_file  # noqa: E402
 from granwave.formats import (  # noqa: E402
@@ -84,8 +89,7 @@ def relax_pile(cfg: dict[str, Any], system: str, seed: int, work: Path) -> Path:
     pile = work / f"{system}_seed{seed}"
     restart = pile / RELAX_DIR / RELAX_RESTART
     meta = pile / PACK_META
-    if restart.exists() and meta.exists() and read_json(meta)["params"] == json.loads(
-            json.dumps(params)):
+    if restart.exists() and made_with(meta, params):
         return restart
     pile.mkdir(parents=True, exist_ok=True)
     stages.pack(params, pile / PACK_DATA, meta)
@@ -99,8 +103,7 @@ def vibrate(cfg: dict[str, Any], point: Point, restart: Path, work: Path
     the run folder and the engine's wall time (s)."""
     params = vibrate_params(cfg, point)
     run = work / f"{point.system}_seed{point.seed}" / f"G{point.gamma:g}_f{point.f:g}"
-    if (run / SUMMARY).exists() and (run / PARAMS).exists() and read_json(
-            run / PARAMS) == json.loads(json.dumps(params)):
+    if (run / SUMMARY).exists() and made_with(run / PARAMS, params):
         return run, float(read_json(run / SUMMARY).get("wall_s", float("nan")))
     start = time.perf_counter()
     stages.vibrate(params, restart, run)

@@ -188,24 +188,24 @@ def edit_command(deck: str, word: str, edit: Callable[[str], str]) -> str:
     return "".join(cmds)
 
 
-def insert_after(deck: str, word: str, text: str) -> str:
-    """``deck`` with ``text`` after its first command starting with ``word``."""
+def _insert(deck: str, word: str, text: str, offset: int) -> str:
+    """``deck`` with ``text`` at ``offset`` from its first command starting with ``word``."""
     cmds = commands(deck)
     hits = [i for i, c in enumerate(cmds) if _first_word(c) == word]
     if not hits:
         raise ValueError(f"deck has no command {word!r}")
-    cmds.insert(hits[0] + 1, text.rstrip("\n") + "\n")
+    cmds.insert(hits[0] + offset, text.rstrip("\n") + "\n")
     return "".join(cmds)
+
+
+def insert_after(deck: str, word: str, text: str) -> str:
+    """``deck`` with ``text`` after its first command starting with ``word``."""
+    return _insert(deck, word, text, 1)
 
 
 def insert_before(deck: str, word: str, text: str) -> str:
     """``deck`` with ``text`` before its first command starting with ``word``."""
-    cmds = commands(deck)
-    hits = [i for i, c in enumerate(cmds) if _first_word(c) == word]
-    if not hits:
-        raise ValueError(f"deck has no command {word!r}")
-    cmds.insert(hits[0], text.rstrip("\n") + "\n")
-    return "".join(cmds)
+    return _insert(deck, word, text, 0)
 
 
 @dataclass(frozen=True)

@@ -66,7 +66,6 @@ twice their combined error).
 
 from __future__ import annotations
 
-import json
 import math
 import resource
 import shutil
@@ -87,7 +86,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from analysis import flight as fl  # noqa: E402
 from analysis import sweep  # noqa: E402
 from analysis.pipeline import analyse_run  # noqa: E402
-from bench.common import bench_parser, output_dir, runs_dir, write_results  # noqa: E402
+from bench.common import (  # noqa: E402
+    bench_parser,
+    made_with,
+    output_dir,
+    runs_dir,
+    write_results,
+)
 from decks import stages  # noqa: E402
 from decks.engine import EngineError  # noqa: E402
 from granwave.config import load_config  # noqa: E402
@@ -286,17 +291,6 @@ def plan(size: Sizes) -> tuple[list[Pile], list[Job]]:
 FAILED = "failed.json"
 
 
-def _made_with(path: Path, params: dict[str, Any]) -> bool:
-    """Whether the record at ``path`` exists and was made with ``params`` (its own
-    contents, or its ``params`` entry): a run of other sizes or another contact law in the
-    same folder is not reused."""
-    if not path.exists():
-        return False
-    stored = read_json(path)
-    stored = stored.get("params", stored)
-    return stored == json.loads(json.dumps(params))
-
-
 def pile_params(pile: Pile, size: Sizes) -> dict[str, Any]:
     return relax_params(config(pile.code, pile.system, size), pile.system, pile.seed)
 
@@ -309,14 +303,14 @@ def point_params(job: Job, size: Sizes) -> dict[str, Any]:
 def pile_done(pile: Pile, size: Sizes, runs: Path) -> bool:
     """Relaxed (or failed) with this study's parameters."""
     d, params = pile.folder(runs), pile_params(pile, size)
-    return _made_with(d / RELAX_DIR / RELAX_SUMMARY, params) or _made_with(d / FAILED, params)
+    return made_with(d / RELAX_DIR / RELAX_SUMMARY, params) or made_with(d / FAILED, params)
 
 
 def done(job: Job, size: Sizes, runs: Path) -> bool:
     """Analysed (or failed) with this study's parameters."""
     d, params = job.folder(runs), point_params(job, size)
-    return (((d / OBSERVABLES).exists() and _made_with(d / PARAMS, params))
-            or _made_with(d / FAILED, params))
+    return (((d / OBSERVABLES).exists() and made_with(d / PARAMS, params))
+            or made_with(d / FAILED, params))
 
 
 def relax(pile: Pile, size: Sizes, runs: Path) -> float:
@@ -355,7 +349,7 @@ def vibrate(job: Job, size: Sizes, runs: Path, keep_dumps: bool = False) -> floa
                                 "params": params})
         return 0.0
     try:
-        if not ((d / SUMMARY).exists() and _made_with(d / PARAMS, params)):
+        if not ((d / SUMMARY).exists() and made_with(d / PARAMS, params)):
             stages.vibrate(params, pile / RELAX_DIR / RELAX_RESTART, d)
         t0 = time.perf_counter()
         analyse_run(d, cfg["analysis"])
