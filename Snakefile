@@ -23,8 +23,11 @@ from granwave import formats as F
 from granwave import runs
 from granwave.preflight import check_writable
 from granwave.yamlio import config_entries, duplicate_overrides
-from decks import stages
+from decks import stages, stop
 from analysis import figure_registry, pipeline, sweep
+
+stop.watch()  # a job step notes SIGTERM and runs on: its stages then start no engine
+stop.defer_snakemake_stop()  # Snakemake's SIGTERM handler can deadlock (decks/stop.py)
 
 # `--configfile X` replaces config.yaml instead of being merged into it, so a profile
 # never inherits systems it does not name; `--config key=value` overrides are laid on top

@@ -15,6 +15,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from decks import stop
 from granwave import engines
 from granwave.engines import Engine
 
@@ -147,6 +148,27 @@ def mark_incomplete(products: list[Path]) -> None:
             path.replace(path.with_name(path.name + ".incomplete"))
 
 
+def _wait(proc: subprocess.Popen, poll_s: float = 0.1) -> None:
+    """Wait for the engine. A stop signal this process caught (decks/stop.py) is passed on
+    to it: one sent to the process group has reached the engine already, one sent to this
+    process alone (or caught as the engine started) has not. On Ctrl-C, stop the engine
+    (it got SIGINT too) and wait for it, as ``subprocess.run`` does."""
+    passed_on = False
+    try:
+        while True:
+            try:
+                proc.wait(timeout=poll_s)
+                return
+            except subprocess.TimeoutExpired:
+                if not passed_on and (number := stop.requested()):
+                    proc.send_signal(number)
+                    passed_on = True
+    except BaseException:
+        proc.kill()
+        proc.wait()
+        raise
+
+
 def run_engine(
     deck: Path, log: Path, expected_atoms: int, products: list[Path], ranks: int = 1,
     engine: str = "lammps", keep: bool = False, resumable: bool = False,
@@ -184,16 +206,21 @@ def run_engine(
         return EngineInterrupted(f"{engine} run of {deck} interrupted ({how}): not a failure; "
                                  f"run the workflow again to redo it\n  engine log: {log}")
 
+    if number := stop.requested():  # a job step that took note of a stop starts no engine
+        raise interrupted(f"stopped by {signal_name(number)} before the engine started")
     try:
         with stdout.open("w") as out:
-            proc = subprocess.run(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
-                                  check=False, env=engine_env(engine))
-    except KeyboardInterrupt:  # subprocess.run has already stopped the engine
+            proc = subprocess.Popen(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
+                                    env=engine_env(engine))
+            _wait(proc)
+    except KeyboardInterrupt:  # _wait has already stopped the engine
         raise interrupted("Ctrl-C") from None
     wall = time.perf_counter() - start
     under_mpirun = Path(cmd[0]).name == "mpirun"
     if number := stopping_signal(proc.returncode, stdout if under_mpirun else None):
         raise interrupted(f"stopped by {signal_name(number)}")
+    if number := stop.requested():  # the step was stopped as the engine ended: no run
+        raise interrupted(f"stopped by {signal_name(number)} as the engine ended")
     text = log.read_text(errors="replace") if log.exists() else ""
     version, errors, loops = parse_log(text)
     problem = None

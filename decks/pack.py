@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from decks import stop
 from decks.engine import EngineInterrupted, signal_name, stopping_signal
 
 
@@ -192,13 +193,15 @@ def pack(params: dict[str, Any], data_path: Path) -> dict[str, Any]:
         return PackInterrupted(f"pack of {data_path} interrupted ({how}): not a failure; run "
                                f"the workflow again to redo it")
 
+    if number := stop.requested():  # a job step that took note of a stop starts no pack
+        raise interrupted(f"stopped by {signal_name(number)} before the pack started")
     try:
         proc = subprocess.run([sys.executable, "-c", code, str(part)], input=json.dumps(params),
                               capture_output=True, text=True, check=False)
     except KeyboardInterrupt:  # subprocess.run has already stopped the child
         raise interrupted("Ctrl-C") from None
     rc = proc.returncode
-    if number := stopping_signal(rc, None):
+    if number := stopping_signal(rc, None) or stop.requested():
         raise interrupted(f"stopped by {signal_name(number)}")
     if rc == _ERROR_STATUS:
         err = json.loads(proc.stdout)
