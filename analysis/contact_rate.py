@@ -235,6 +235,13 @@ def closure(zj: np.ndarray, measured: np.ndarray, z: np.ndarray, z_plate: np.nda
                                                                   n_blocks))
 
 
+def decay_factors(window: Closure, u_mean: float, period_s: float) -> tuple[float, float]:
+    """The relative decay rate −<z·j>/<U> and the share of U one contact removes,
+    k = −j/<U>, both per period (so that rate = z k), over a window's frames: its
+    :class:`Closure` and the mean U (cm/s) over the same frames; ``period_s`` in s."""
+    return -window.zj / u_mean * period_s, -window.j / u_mean * period_s
+
+
 @dataclass(frozen=True)
 class RunContactRate:
     """:func:`run_contact_rate`'s result: the steady frames' ``t`` (s), ``phase`` (in

@@ -25,6 +25,7 @@ from typing import Any, ClassVar
 import numpy as np
 import pandas as pd
 
+from analysis import contact_rate as cr
 from analysis import events as ev
 from analysis import flight as fl
 from analysis import impact as im
@@ -605,7 +606,66 @@ class Impact(Observable):
         return Result({IMPACT: table}, obs)
 
 
+class ContactRate(Observable):
+    """Why U decays between impacts, dU/dt = z·j (:mod:`analysis.contact_rate`), where the
+    run recorded its per-disk contact forces (``vibrate.contact_forces``; otherwise it
+    adds nothing). Over two windows of the steady part, the flights (p ≤ 5 % of M g) and
+    the decays (each steady landing's U peak to the next landing's start, the segments
+    U_a averages): scalars ``contact_<window>_*``, the contacts per disk ``z`` (and the
+    plate's, ``z_plate``), the mean horizontal acceleration per contact along the disk's
+    motion ``j_over_g``, the share of U one contact removes ``k_per_T`` = −j/U and the
+    relative decay rate ``rate_per_T`` = −<z·j>/<U> = z k, and the closure against the
+    series' dU/dt (``closure``: rms difference over rms dU/dt; ``bias``: mean difference
+    over it); errors (``_err``) are a delete-one-block jackknife over 5 blocks of
+    consecutive periods."""
+
+    def prepare(self, params: dict[str, Any], opts: dict[str, Any]) -> FrameStep | None:
+        self._rows: list[tuple[float, ...]] = []
+        if not params.get("vibrate", {}).get("contact_forces"):
+            return None
+
+        def step(frame: Frame, _fields: Mapping[str, np.ndarray]) -> None:
+            c = frame.contacts
+            if c is None:
+                raise ValueError(f"snapshot {frame.step}: a run with vibrate.contact_forces "
+                                 "whose dump has no contact columns")
+            self._rows.append((frame.step, *cr.frame_rate(
+                frame.mass, frame.vx, c["fx"], c["c_contacts"], c["v_plate_contact"])))
+        return step
+
+    def conclude(self, ctx: RunContext) -> Result:
+        if not self._rows:
+            return Result()
+        step, z, z_plate, _j, zj = np.array(self._rows, dtype=float).T
+        t = step * ctx.params["timestep"]
+        keep = t >= ctx.start_t - 1e-12
+        t, z, z_plate, zj = t[keep], z[keep], z_plate[keep], zj[keep]
+        measured = cr.measured_rate(ctx.t, ctx.series["U"], t)
+        u = np.interp(t, ctx.t, ctx.series["U"])
+        period = np.floor(t / ctx.period + 1e-9).astype(int)
+        decaying = np.zeros(t.size, dtype=bool)
+        for c, stop in zip(ctx.chosen, ctx.next_start, strict=True):
+            decaying |= (t >= ctx.t[c.u_peak]) & (t <= ctx.t[stop])
+        windows = {"flight": cr.flight_mask(ctx.t, ctx.series["p"], t, ctx.weight),
+                   "decay": decaying}
+        g, obs = ctx.params["gravity"], {}
+        for name, sel in windows.items():
+            w = cr.closure(zj, measured, z, z_plate, sel, period)
+            u_mean = float(np.mean(u[sel])) if sel.any() else np.nan
+            rate, k = cr.decay_factors(w, u_mean, ctx.period)
+            obs.update({f"contact_{name}_frames": w.n_frames, f"contact_{name}_z": w.z,
+                        f"contact_{name}_z_err": w.z_err,
+                        f"contact_{name}_z_plate": w.z_plate,
+                        f"contact_{name}_j_over_g": w.j / g,
+                        f"contact_{name}_j_err_over_g": w.j_err / g,
+                        f"contact_{name}_k_per_T": k, f"contact_{name}_rate_per_T": rate,
+                        f"contact_{name}_closure": w.rel_err,
+                        f"contact_{name}_closure_err": w.rel_err_err,
+                        f"contact_{name}_bias": w.bias})
+        return Result({}, obs)
+
+
 #: The per-run observables, in the order their scalars enter observables.json.
 OBSERVABLES: tuple[type[Observable], ...] = (
     RunSummary, Collisions, Decay, Correlations, Autocorrelation, Waves, Flights, PileMotion,
-    Fields, Reversal, Impact)
+    Fields, Reversal, Impact, ContactRate)

@@ -57,6 +57,10 @@ Choices (documented once, here):
   apex. Steady flights only (take-off after the transient); ``flights.csv``.
 - The strobe samples the steady snapshot nearest each whole period (plate lowest); its h
   profiles are kept in fields.npz.
+- The decay's decomposition dU/dt = z·j (:mod:`analysis.contact_rate`), only where the
+  run recorded its contact forces (``vibrate.contact_forces``): over the steady flights
+  and the steady decays (U peak to the next landing's start), from every snapshot of
+  those windows; scalars ``contact_*``, none for other runs.
 """
 
 from __future__ import annotations

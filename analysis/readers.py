@@ -41,6 +41,9 @@ class Frame:
     y: np.ndarray
     vx: np.ndarray
     vy: np.ndarray
+    #: fx (dyn), c_contacts, v_plate_contact (``CONTACT_COLUMNS``) of a run with
+    #: ``vibrate.contact_forces``; None otherwise
+    contacts: dict[str, np.ndarray] | None = None
 
     @property
     def width(self) -> float:
@@ -95,11 +98,16 @@ def read_series(path: str | Path) -> dict[str, np.ndarray]:
 
 
 def frame_from_table(step: int, box: list[float], table: np.ndarray) -> Frame:
-    """The :class:`Frame` of one dump table (columns ``DUMP_COLUMNS``), atoms sorted by id."""
+    """The :class:`Frame` of one dump table (columns ``DUMP_COLUMNS``, and
+    ``CONTACT_COLUMNS`` after them where the table has them), atoms sorted by id."""
     table = table[np.argsort(table[:, 0], kind="stable")]
     col = {name: table[:, i] for i, name in enumerate(DUMP_COLUMNS)}
+    contacts = None
+    if table.shape[1] == len(DUMP_COLUMNS) + len(CONTACT_COLUMNS):
+        contacts = {name: table[:, len(DUMP_COLUMNS) + i]
+                    for i, name in enumerate(CONTACT_COLUMNS)}
     return Frame(step, (box[0], box[1], box[2], box[3]), col["radius"], col["mass"],
-                 col["x"], col["y"], col["vx"], col["vy"])
+                 col["x"], col["y"], col["vx"], col["vy"], contacts)
 
 
 def check_columns(path: str | Path, names: tuple[str, ...]) -> None:

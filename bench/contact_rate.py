@@ -125,6 +125,9 @@ def measure(cfg: dict[str, Any], point: Point, run: Path, transient: float
     bins = cr.phase_bins(res.phase, n_bins)
     phase_rel, phase_rel_err = cr.phase_closure(res.rates.zj, res.measured, bins,
                                                 res.in_flight, res.period)
+    u_flight, u_decay = (float(np.mean(res.u[w])) for w in (res.in_flight, res.in_decay))
+    rate_flight, k_flight = cr.decay_factors(fl, u_flight, res.period_s)
+    rate_decay, k_decay = cr.decay_factors(res.decay, u_decay, res.period_s)
     row: dict[str, Any] = {
         "Gamma": point.gamma, "f": point.f, "seed": point.seed,
         "steady_periods": int(np.floor(res.t.max() / res.period_s - transient + 1e-9)),
@@ -134,21 +137,16 @@ def measure(cfg: dict[str, Any], point: Point, run: Path, transient: float
         "zj_flight_v0_per_T": fl.zj * scale, "zj_flight_err_v0_per_T": fl.zj_err * scale,
         "dUdt_flight_v0_per_T": fl.measured * scale,
         "dUdt_flight_err_v0_per_T": fl.measured_err * scale,
-        "U_flight_over_v0": float(np.mean(res.u[res.in_flight])) / res.v0,
-        "U_flight_cm_s": float(np.mean(res.u[res.in_flight])),
-        # the relative decay rate over the flight: -mean(z j) / mean(U), per T
-        "decay_rate_flight_per_T": -fl.zj / float(np.mean(res.u[res.in_flight]))
-        * res.period_s,
-        # per contact: the share of U one contact takes per T, -j/U (so rate = z k)
-        "k_flight_per_T": -fl.j / float(np.mean(res.u[res.in_flight])) * res.period_s,
+        "U_flight_over_v0": u_flight / res.v0, "U_flight_cm_s": u_flight,
+        # the relative decay rate over the flight, -mean(z j) / mean(U), and the share of U
+        # one contact takes, -j/U, both per T (so rate = z k)
+        "decay_rate_flight_per_T": rate_flight, "k_flight_per_T": k_flight,
         # from each landing's U peak to the next landing's start: U's decay (as U_a's)
         "decay_share": float(np.mean(res.in_decay)), "z_decay": res.decay.z,
         "z_decay_err": res.decay.z_err, "z_plate_decay": res.decay.z_plate,
         "j_decay_over_g": res.decay.j / g, "j_decay_err_over_g": res.decay.j_err / g,
-        "U_decay_cm_s": float(np.mean(res.u[res.in_decay])),
-        "decay_rate_decay_per_T": -res.decay.zj / float(np.mean(res.u[res.in_decay]))
-        * res.period_s,
-        "k_decay_per_T": -res.decay.j / float(np.mean(res.u[res.in_decay])) * res.period_s,
+        "U_decay_cm_s": u_decay,
+        "decay_rate_decay_per_T": rate_decay, "k_decay_per_T": k_decay,
         "closure_decay_rel_err": res.decay.rel_err,
         "closure_decay_rel_err_err": res.decay.rel_err_err,
         "closure_decay_bias": res.decay.bias,

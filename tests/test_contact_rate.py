@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from analysis import contact_rate as cr
+from analysis.pipeline import analyse_run
 from decks import stages
 from granwave.config import ConfigError, load_config
 from granwave.formats import CONTACT_COLUMNS, DUMP_COLUMNS, write_dump_frame
@@ -150,15 +151,38 @@ def test_default_params_do_not_record_the_key():
 
 def test_real_engine_closure(relaxed, tmp_path):
     """The tiny pile vibrated with the key on: the dump has the columns, z > 0 while the
-    plate pushes, and z·j follows the series' dU/dt (finite, within 20 % rms)."""
-    cfg = load_config(tiny_config(vibrate={"periods": 1.0, "contact_forces": True}))
+    plate pushes, and z·j follows the series' dU/dt (finite, within 20 % rms); the
+    per-run analysis reports the same flight decomposition (observable ContactRate)."""
+    cfg = load_config(tiny_config(vibrate={"periods": 3.0, "contact_forces": True}))
     stages.vibrate(vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0)), relaxed, tmp_path)
+    obs = analyse_run(tmp_path, cfg["analysis"], out_dir=tmp_path / "analysis")
     res = cr.run_contact_rate(tmp_path, 0.0)
     contact = ~res.in_flight
     assert contact.any() and np.all(res.rates.z[contact] > 0)
     assert res.rates.z_plate[contact].max() > 0
+    # the first period (from rest: one landing); later landings of the 40-disk pile are
+    # sharper than the series' central difference resolves frame by frame
     everything = cr.closure(res.rates.zj, res.measured, res.rates.z, res.rates.z_plate,
-                            np.ones_like(contact), res.period)
+                            res.period == 0, res.period)
     assert np.isfinite(everything.rel_err) and everything.rel_err < 0.2
     assert everything.r > 0.95
     assert np.isfinite(res.flight.rel_err)
+    # the pipeline's observable: the same frames (transient 0), the same flight numbers
+    g = cfg["gravity"]
+    for name, value in (("z", res.flight.z), ("z_err", res.flight.z_err),
+                        ("j_over_g", res.flight.j / g), ("closure", res.flight.rel_err),
+                        ("bias", res.flight.bias)):
+        assert obs[f"contact_flight_{name}"] == pytest.approx(value, rel=1e-9, abs=1e-12), name
+    assert obs["contact_flight_frames"] == res.flight.n_frames
+    u = float(np.mean(res.u[res.in_flight]))
+    assert obs["contact_flight_rate_per_T"] == pytest.approx(
+        -res.flight.zj / u * res.period_s, rel=1e-9)
+    assert obs["contact_flight_rate_per_T"] == pytest.approx(
+        obs["contact_flight_z"] * obs["contact_flight_k_per_T"], rel=1e-9)  # rate = z k
+    assert obs["contact_decay_frames"] > 0 and np.isfinite(obs["contact_decay_rate_per_T"])
+
+
+def test_runs_without_the_key_get_no_contact_scalars(vibrated):
+    obs = analyse_run(vibrated, load_config(tiny_config())["analysis"],
+                      out_dir=vibrated.parent / "no_contacts")
+    assert not [k for k in obs if k.startswith("contact_")]

@@ -93,7 +93,7 @@ class Undeclared(Observable):
 
 def test_registry_errors(planted, tmp_path):
     with pytest.raises(ValueError, match="more than one observable"):
-        run_outputs(OBSERVABLES + (OBSERVABLES[-1],))
+        run_outputs(OBSERVABLES + (next(o for o in OBSERVABLES[::-1] if o.files),))
     with pytest.raises(ValueError, match="own file"):
         run_outputs((type("J", (Observable,), {"files": (formats.OBSERVABLES,)}),))
     with pytest.raises(ValueError, match="no writer"):
