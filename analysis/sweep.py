@@ -281,7 +281,10 @@ def dispersion(table: pd.DataFrame, gravity: float) -> pd.DataFrame:
 ENSEMBLE_COLUMNS = ("tau_over_T", "tau_decay_over_T", "tau_ill_conditioned",
                     "tau_floor_over_T", "peak_U", "collision_velocity",
                     "wave_amplitude", "wave_amplitude_half", "wave_amplitude_quarter",
-                    "wave_wavelength", "transient_over_T", *(f"r_{n}" for n in FIELD_NAMES))
+                    "wave_wavelength", "transient_over_T", *(f"r_{n}" for n in FIELD_NAMES),
+                    # runs with vibrate.contact_forces only (observable ContactRate)
+                    *(f"contact_{w}_{q}" for w in ("decay", "flight")
+                      for q in ("z", "k_per_T", "rate_per_T")))
 
 
 def ensemble(table: pd.DataFrame) -> pd.DataFrame:
