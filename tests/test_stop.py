@@ -149,3 +149,22 @@ print(sched._user_kill)
     except subprocess.TimeoutExpired:
         hangs = True
     assert hangs, "Snakemake's own SIGTERM handler no longer deadlocks: drop the deferral"
+
+
+def test_a_pack_is_not_started_after_a_noted_sigterm(tmp_path):
+    out = _python(NOTED.format(root=str(ROOT)) + f"""
+from decks import pack as packing
+from granwave.config import load_config
+from granwave.plan import relax_params
+from tests.conftest import tiny_config
+os.kill(os.getpid(), signal.SIGTERM)
+time.sleep(0.05)
+params = relax_params(load_config(tiny_config()), "tiny", 1)
+try:
+    packing.pack(params, Path({str(tmp_path)!r}) / "pack.data")
+except packing.PackInterrupted as err:
+    print(err)
+""")
+    assert out.returncode == 0, out.stderr
+    assert "stopped by SIGTERM before the pack started" in out.stdout, out.stdout
+    assert not list(tmp_path.iterdir())
