@@ -50,9 +50,12 @@ themselves, and the period-1 share gets none): its three seeds would make it 102
 On the idle machine (2026-12-21) variant (a)'s main points took 143–159 s of engine time
 each (3.3–3.6 s a period, 1.4–1.5e4 steps/s), 1.45× the projection: the main scene is
 then about 120 min on 2 cores and the study about 130; ``--seeds 1 2`` brings it to about
-85 (re-measure with ``--measure`` on an idle machine).
+85 (re-measure with ``--measure`` on an idle machine). The committed results are that
+run, ``--seeds 1 2 --tube-seeds 1``: 30 piles, 60 main and 75 tube points, 9081 s of
+engine and 912 s of analysis, about 85 min on 2 cores (its last 123 points in 4043 s).
 
-    .venv/bin/python bench/model_variants.py                  # the study, ~130 min on 2 cores
+    .venv/bin/python bench/model_variants.py --seeds 1 2 --tube-seeds 1   # as committed, ~85 min
+    .venv/bin/python bench/model_variants.py                  # 3 seeds each, ~130 min
     .venv/bin/python bench/model_variants.py --measure        # re-measure the cost (~30 s)
     .venv/bin/python bench/model_variants.py --smoke --out DIR   # ~40 s
 
