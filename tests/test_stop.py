@@ -12,6 +12,7 @@ import sys
 import textwrap
 
 from tests.conftest import ROOT
+from tests.test_sigterm import LJ_DECK as LONG_DECK  # an LJ run of 1e9 steps
 
 #: a job step's state: SIGTERM caught and only noted (Snakemake's handler), the record on
 NOTED = """
@@ -22,22 +23,6 @@ from decks import stop
 from decks.engine import EngineInterrupted, run_engine
 signal.signal(signal.SIGTERM, lambda *args: None)
 stop.watch()
-"""
-
-LONG_DECK = """\
-units lj
-atom_style atomic
-lattice fcc 0.8442
-region box block 0 4 0 4 0 4
-create_box 1 box
-create_atoms 1 box
-mass 1 1.0
-velocity all create 1.0 87287
-pair_style lj/cut 2.5
-pair_coeff 1 1 1.0 1.0 2.5
-fix 1 all nve
-dump d all atom 100 out.dump
-run 1000000000
 """
 
 
