@@ -2,11 +2,14 @@
 # Every key, its unit and its default: granwave/schema.yaml. CGS units.
 # Add a Gamma or an f below and rerun `snakemake --cores 2`: only the new points run.
 
-# The largest timestep of the measured accuracy front whose errors stay within 1 %
-# (bench/results/timestep.md: dt = 1e-6 s, 1.9x faster than the paper's 5e-7).
-accuracy: 0.01
+# The largest timestep of the measured accuracy front whose errors stay within 2 %
+# (bench/results/timestep.md: dt = 2e-6 s, 3.3x faster than the paper's 5e-7), so that
+# two seeds fit the 30 minutes: every table carries a seed spread. What dt = 2e-6 s with
+# 2 seeds costs against 1 seed at 1e-6 s, observable by observable:
+# bench/results/dt_vs_seeds.md. `--config accuracy=0.01 'seeds=[1]'` is the former default.
+accuracy: 0.02
 
-seeds: [1]
+seeds: [1, 2]
 
 systems:
   # the main scene: about 80 disks wide and 10 deep, f = 10 Hz (T = 0.1 s)
@@ -26,7 +29,7 @@ systems:
     walls: frictional
 
 relax:
-  steps: 500000        # 0.5 s of settling at dt = 1e-6 (the pile's rms speed stays below
+  steps: 250000        # 0.5 s of settling at dt = 2e-6 (the pile's rms speed stays below
                        # 1e-2 cm/s from 0.25-0.37 s on, 3 seeds: bench/out/convergence)
 
 vibrate:

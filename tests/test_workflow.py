@@ -180,7 +180,7 @@ def test_slurm_profile_gives_every_engine_job_its_resources(tmp_path):
         assert res["mem_mb"] == str(cfg["resources"]["mem_mb"])
         assert res["cpus_per_task"] == str(cfg["engine"]["mpi_ranks"])
         assert res["slurm_partition"] == "your_partition"
-    assert seen == {"relax": 2, "vibrate": len(points(cfg))}
+    assert seen == {"relax": 2 * len(cfg["seeds"]), "vibrate": len(points(cfg))}
     # a pile is relaxed before any point of any system with cheaper points
     assert min(priority["relax", "main"]) > max(priority["vibrate", "main"])
     assert min(priority["vibrate", "main"]) > max(priority["relax", "tube"])
