@@ -38,6 +38,7 @@ from bench import (
     cross_engine,
     engine,
     engine_options,
+    engine_workload,
     fast_vs_default,
     job_overhead,
     landings,
@@ -76,7 +77,7 @@ PLANTED = ("multistability", "waves_validation", "landings")
 #: Scripts that measure the repository itself (no engine): tested through main(argv).
 ON_THE_REPO = ("job_overhead",)
 #: Engine benchmarks tested through main(argv), not in bench/run_all.
-DIRECT = ("engine_options", "contact_rate")
+DIRECT = ("engine_options", "contact_rate", "engine_workload")
 #: Scripts without a smoke mode: only imported here. slurm_single_node needs root, installs
 #: Debian packages and starts the SLURM, munge and MariaDB daemons (about 12 min a run).
 NO_SMOKE: tuple[str, ...] = ("slurm_single_node",)
@@ -87,7 +88,7 @@ MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifur
             "bifurcation_gamma", "timestep", "timestep_front", "cross_engine", "scaling",
             "tube", "convergence", "convergence_runs", "fast_vs_default", "model_variants",
             "model_variants_runs", "job_overhead", "engine_options", "contact_rate",
-            "contact_rate_phase")
+            "contact_rate_phase", "engine_workload", "engine_workload_runs")
 #: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
 PROFILE = {
     "accuracy": 0.02, "seeds": [1],
@@ -243,6 +244,8 @@ def test_full_sizes_are_valid_configs():
     for dt in (*eo.dts, eo.relax_dt):
         for periods in (eo.periods, eo.warm_periods):
             engine_options.config(dt, periods, eo)
+    for _, name, frame in engine_workload.VARIANTS:
+        engine_workload.config(name, frame, engine_workload.Sizes())
     mv = model_variants.Sizes()
     for code in mv.variants:
         for system in mv.systems():
@@ -456,6 +459,21 @@ def test_contact_rate_smoke(tmp_path):
     assert (t["z_contact"] > 0).all() and finite(t["closure_rel_err_period"])
     assert (tmp_path / "contact_rate_phase.csv").stat().st_size > 0
     assert (tmp_path / "contact_rate.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_engine_workload_smoke(tmp_path):
+    """Its --smoke (30 disks, 3 periods, 2 seeds) runs every variant on each (Γ, seed) and
+    writes the paired ratios; the reference's ratio is 1 by construction."""
+    assert engine_workload.main(["--smoke", "--out", str(tmp_path)]) == 0
+    t = read_table(tmp_path, "engine_workload", {"variant", "Gamma", "loop_s_total",
+                                                 "loop_ratio", "cpu_ratio", "steps_per_s"})
+    assert set(t["variant"]) == {v[0] for v in engine_workload.VARIANTS}
+    assert finite(t[["loop_s_total", "loop_ratio", "cpu_ratio", "steps_per_s"]])
+    ref = t[t["variant"] == engine_workload.REFERENCE]
+    assert np.allclose(ref[["loop_ratio", "cpu_ratio"]], 1.0)
+    runs = pd.read_csv(tmp_path / "engine_workload_runs.csv")
+    assert len(runs) == 3 * 2 and (runs["steal_share"].between(0, 1)).all()
 
 
 def test_job_overhead_smoke(tmp_path):

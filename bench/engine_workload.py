@@ -1,0 +1,228 @@
+"""The engines compared on the profiles' real workload: whole vibrate points (issue 21,
+item 5).
+
+bench/engine.py times 1e5 steps from rest (half a period with every contact closed);
+past the determinism horizon the cost per step follows the trajectory (contacts closed
+in the landing, open in flight), so what a profile costs is only measured on whole
+points. Here the main scene (W = 16 cm, N = 800, f = 10 Hz) is vibrated for whole runs
+(by default the fast and phase profiles' dt = 2e-6 s and the fast profile's 44 periods)
+at several Γ and seeds, on three decks of the same physics:
+
+- ``lammps lab``: LAMMPS, the plate wiggles (every profile's deck);
+- ``lammps plate``: LAMMPS in the plate frame (the plate rests, gravity oscillates);
+- ``liggghts plate``: LIGGGHTS in the plate frame (the only frame its walls allow).
+
+Each (engine, seed) relaxes its own pile (the two LAMMPS frames share none: the relax
+stage is the same, but each variant's config is its own); the three variants of one
+(Γ, seed) are submitted next to each other to a pool of 2 workers, their order rotated,
+so every variant meets the same load. Per run: the engine's loop time, the engine
+process's CPU time (user + system, from the worker's children), the steps per second,
+and the machine's stolen share over the run (/proc/stat; a virtual machine's host can
+take CPU away from it). The summary: per variant and Γ the mean and spread over seeds,
+the paired ratio to ``lammps lab`` on the same (Γ, seed), and each variant's total.
+
+    .venv/bin/python bench/engine_workload.py        # about 15 minutes on 2 cores
+    .venv/bin/python bench/engine_workload.py --smoke --out DIR   # tiny, seconds
+"""
+
+from __future__ import annotations
+
+import resource
+import sys
+import tempfile
+import time
+from collections.abc import Sequence
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from bench.common import bench_parser, output_dir, scene_config, write_results  # noqa: E402
+from decks import stages  # noqa: E402
+from granwave.formats import PACK_DATA, PACK_META, RELAX_DIR, RELAX_RESTART  # noqa: E402
+from granwave.plan import Point, relax_params, vibrate_params  # noqa: E402
+
+#: (label, engine, frame)
+VARIANTS: tuple[tuple[str, str, str], ...] = (
+    ("lammps lab", "lammps", "lab"),
+    ("lammps plate", "lammps", "plate"),
+    ("liggghts plate", "liggghts", "plate"),
+)
+REFERENCE = "lammps lab"
+
+
+@dataclass(frozen=True)
+class Sizes:
+    """The main scene (W cm, N disks), its Γ, seeds, run length (periods), timestep (s)
+    and relaxation (steps)."""
+
+    scene: tuple[float, int] = (16.0, 800)
+    gammas: tuple[float, ...] = (2.0, 3.0, 5.0)
+    seeds: tuple[int, ...] = (1, 2)
+    periods: float = 44.0
+    timestep: float = 2e-6
+    relax_steps: int = 250_000
+
+
+#: Seconds: 30 disks, one Γ, two seeds, 3 periods.
+SMOKE = Sizes(scene=(2.0, 30), gammas=(3.0,), seeds=(1, 2), periods=3.0, relax_steps=100_000)
+
+
+def config(engine: str, frame: str, size: Sizes) -> dict[str, Any]:
+    """The validated config of one variant."""
+    width, n = size.scene
+    return scene_config({"W": width, "N": n, "Gamma": list(size.gammas), "f": [10.0]},
+                        engine={"name": engine, "frame": frame}, timestep=size.timestep,
+                        relax={"steps": size.relax_steps}, vibrate={"periods": size.periods})
+
+
+def _variant(label: str) -> tuple[str, str]:
+    return next((e, fr) for lab, e, fr in VARIANTS if lab == label)
+
+
+def relax(label: str, seed: int, root: Path, size: Sizes) -> Path:
+    """Pack and relax the pile of one variant and seed; the restart."""
+    cfg = config(*_variant(label), size)
+    work = root / label.replace(" ", "_") / f"seed{seed}"
+    work.mkdir(parents=True, exist_ok=True)
+    params = relax_params(cfg, "bench", seed)
+    stages.pack(params, work / PACK_DATA, work / PACK_META)
+    stages.relax(params, work / PACK_DATA, work / RELAX_DIR)
+    return work / RELAX_DIR / RELAX_RESTART
+
+
+def _cpu_children() -> float:
+    use = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return use.ru_utime + use.ru_stime
+
+
+def _stat() -> np.ndarray:
+    """The machine's CPU jiffies (user … steal) from /proc/stat."""
+    with open("/proc/stat") as fh:
+        return np.array(fh.readline().split()[1:9], dtype=float)
+
+
+def vibrate(label: str, gamma: float, seed: int, restart: Path, root: Path,
+            size: Sizes) -> dict[str, Any]:
+    """One whole vibrate point of one variant; its timings."""
+    cfg = config(*_variant(label), size)
+    work = root / label.replace(" ", "_") / f"seed{seed}" / f"G{gamma:g}"
+    cpu0, stat0, t0 = _cpu_children(), _stat(), time.perf_counter()
+    summary = stages.vibrate(vibrate_params(cfg, Point("bench", seed, gamma, 10.0)),
+                             restart, work)
+    wall = time.perf_counter() - t0
+    jiffies = _stat() - stat0
+    loop = summary["steps"] / summary["steps_per_s"]
+    return {"variant": label, "Gamma": gamma, "seed": seed, "steps": summary["steps"],
+            "loop_s": loop, "wall_s": wall, "cpu_s": _cpu_children() - cpu0,
+            "steps_per_s": summary["steps_per_s"],
+            "steal_share": float(jiffies[7] / jiffies.sum()) if jiffies.sum() else 0.0}
+
+
+def paired(runs: pd.DataFrame) -> pd.DataFrame:
+    """Each run's loop and CPU time over the reference variant's on the same (Γ, seed)."""
+    ref = runs.loc[runs["variant"] == REFERENCE, ["Gamma", "seed", "loop_s", "cpu_s"]]
+    out = runs.merge(ref, on=["Gamma", "seed"], how="left", suffixes=("", "_ref"))
+    out["loop_ratio"] = out["loop_s"] / out["loop_s_ref"]
+    out["cpu_ratio"] = out["cpu_s"] / out["cpu_s_ref"]
+    return out.drop(columns=["loop_s_ref", "cpu_s_ref"])
+
+
+def _row(label: str, gamma: float | str, g: pd.DataFrame, ref: pd.DataFrame) -> dict[str, Any]:
+    """One summary row: the runs ``g`` of a variant beside the reference's ``ref`` on the
+    same (Γ, seed)."""
+    return {"variant": label, "Gamma": gamma, "runs": len(g),
+            "loop_s_total": g["loop_s"].sum(), "loop_s_mean": g["loop_s"].mean(),
+            "loop_s_std": g["loop_s"].std(ddof=1) if len(g) > 1 else np.nan,
+            "cpu_s_total": g["cpu_s"].sum(),
+            "steps_per_s": g["steps"].sum() / g["loop_s"].sum(),
+            "loop_ratio": g["loop_s"].sum() / ref["loop_s"].sum(),
+            "cpu_ratio": g["cpu_s"].sum() / ref["cpu_s"].sum(),
+            "loop_ratio_min": g["loop_ratio"].min(), "loop_ratio_max": g["loop_ratio"].max(),
+            "cpu_ratio_min": g["cpu_ratio"].min(), "cpu_ratio_max": g["cpu_ratio"].max()}
+
+
+def summarise(runs: pd.DataFrame) -> pd.DataFrame:
+    """Per variant and Γ, and per variant over all ('all'): the loop time (total, mean and
+    spread over seeds), the steps per second and the ratios to the reference on the same
+    (Γ, seed): of the totals, and the per-run range."""
+    runs = paired(runs)
+    ref = runs[runs["variant"] == REFERENCE]
+    rows = []
+    for label in runs["variant"].unique():
+        mine = runs[runs["variant"] == label]
+        for gamma, g in mine.groupby("Gamma"):
+            rows.append(_row(label, gamma, g, ref[ref["Gamma"] == gamma]))
+        rows.append(_row(label, "all", mine, ref))
+    return pd.DataFrame(rows)
+
+
+def report(runs: pd.DataFrame, table: pd.DataFrame, size: Sizes) -> str:
+    """The markdown summary."""
+    width, n = size.scene
+    every = table[table["Gamma"] == "all"].set_index("variant")
+    lines = [
+        "# The engines on whole vibrate points (bench/engine_workload.py)", "",
+        f"Main scene W = {width:g} cm, N = {n}, f = 10 Hz; dt = {size.timestep:g} s, "
+        f"{size.periods:g} periods per point from the relaxed pile (its own per engine "
+        f"and seed, {size.relax_steps} relaxation steps); Γ = "
+        f"{', '.join(f'{g:g}' for g in size.gammas)}; seeds "
+        f"{', '.join(map(str, size.seeds))}. Three decks of the same physics, 2 workers, "
+        "the variants of one (Γ, seed) side by side in rotated order. Loop: the engine's "
+        "loop time; ratio: the total loop time over `lammps lab`'s on the same (Γ, seed) "
+        "(< 1: faster), with the per-run range; CPU: the engine process's user + system "
+        "time.", "",
+        f"Stolen share of the machine's CPU over the runs (the host's other guests): "
+        f"median {runs['steal_share'].median():.1%} "
+        f"({runs['steal_share'].min():.1%}–{runs['steal_share'].max():.1%}).", "",
+        "| variant | Γ | runs | loop total (s) | loop per run (s) | seed spread (s) | "
+        "steps/s | loop ratio (range) | CPU ratio (range) |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |"]
+    for r in table.itertuples():
+        gamma = r.Gamma if isinstance(r.Gamma, str) else f"{r.Gamma:g}"
+        lines.append(
+            f"| {r.variant} | {gamma} | {r.runs} | {r.loop_s_total:.1f} | "
+            f"{r.loop_s_mean:.1f} | {r.loop_s_std:.1f} | {r.steps_per_s:.3g} | "
+            f"{r.loop_ratio:.3f} ({r.loop_ratio_min:.3f}–{r.loop_ratio_max:.3f}) | "
+            f"{r.cpu_ratio:.3f} ({r.cpu_ratio_min:.3f}–{r.cpu_ratio_max:.3f}) |")
+    fastest = every["loop_s_total"].idxmin()
+    lines += ["", f"Fastest over the whole workload: **{fastest}** "
+              f"({every.loc[fastest, 'loop_ratio']:.3f} of `lammps lab`'s loop time)."]
+    return "\n".join(lines)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Relax, run every variant's points, write ``engine_workload.*``."""
+    args = bench_parser(__doc__).parse_args(argv)
+    out = output_dir(args)
+    size = SMOKE if args.smoke else Sizes()
+    labels = [v[0] for v in VARIANTS]
+    with tempfile.TemporaryDirectory() as tmp:
+        root = Path(tmp)
+        with ProcessPoolExecutor(2) as pool:
+            piles = {(lab, s): pool.submit(relax, lab, s, root, size)
+                     for lab in labels for s in size.seeds}
+            piles = {k: f.result() for k, f in piles.items()}
+            jobs, k = [], 0
+            for gamma in size.gammas:
+                for seed in size.seeds:
+                    for lab in labels[k % 3:] + labels[:k % 3]:
+                        jobs.append(pool.submit(vibrate, lab, gamma, seed, piles[lab, seed],
+                                                root, size))
+                    k += 1
+            runs = pd.DataFrame([j.result() for j in jobs])
+    table = summarise(runs)
+    runs = paired(runs)
+    write_results("engine_workload", table, report(runs, table, size),
+                  extra={"runs": runs.to_dict("records"), "sizes": size.__dict__}, out=out)
+    runs.to_csv(out / "engine_workload_runs.csv", index=False)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
