@@ -36,6 +36,7 @@ from bench import (
     contact_rate,
     convergence,
     cross_engine,
+    dt_vs_seeds,
     engine,
     engine_options,
     engine_workload,
@@ -73,7 +74,7 @@ ON_LIGGGHTS = ("engine", "cross_engine")
 ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile")
 #: Scripts that read a finished profile and whose --smoke plants their own input: tested
 #: through main(argv).
-PLANTED = ("multistability", "waves_validation", "landings")
+PLANTED = ("multistability", "waves_validation", "landings", "dt_vs_seeds")
 #: Scripts that measure the repository itself (no engine): tested through main(argv).
 ON_THE_REPO = ("job_overhead",)
 #: Engine benchmarks tested through main(argv), not in bench/run_all.
@@ -88,7 +89,7 @@ MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifur
             "bifurcation_gamma", "timestep", "timestep_front", "cross_engine", "scaling",
             "tube", "convergence", "convergence_runs", "fast_vs_default", "model_variants",
             "model_variants_runs", "job_overhead", "engine_options", "contact_rate",
-            "contact_rate_phase", "engine_workload", "engine_workload_runs")
+            "contact_rate_phase", "engine_workload", "engine_workload_runs", "dt_vs_seeds")
 #: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
 PROFILE = {
     "accuracy": 0.02, "seeds": [1],
@@ -474,6 +475,18 @@ def test_engine_workload_smoke(tmp_path):
     assert np.allclose(ref[["loop_ratio", "cpu_ratio"]], 1.0)
     runs = pd.read_csv(tmp_path / "engine_workload_runs.csv")
     assert len(runs) == 3 * 2 and (runs["steal_share"].between(0, 1)).all()
+
+
+def test_dt_vs_seeds_finds_a_planted_timestep_bias(tmp_path):
+    """Its --smoke plants a 5 σ bias of peak U at the coarse timestep and none elsewhere:
+    peak U is flagged and two coarse seeds lose to one fine seed there, and only there."""
+    assert dt_vs_seeds.main(["--smoke", "--out", str(tmp_path)]) == 0
+    t = read_table(tmp_path, "dt_vs_seeds", {"observable", "bias_t", "E2_over_E1"})
+    peak = t.set_index("observable").loc["peak_U"]
+    assert peak["bias_t"] > 2 and peak["E2_over_E1"] > 1.5
+    others = t[t["observable"] != "peak_U"]
+    assert (others["E2_over_E1"] < 1.5).all()
+    assert "peak_U" in (tmp_path / "dt_vs_seeds.md").read_text().split("beyond 2 standard")[-1]
 
 
 def test_job_overhead_smoke(tmp_path):

@@ -1,0 +1,176 @@
+"""Two seeds at dt = 2e-6 s against one seed at 1e-6 s: which is the better use of the
+default profile's 30 minutes (issue 21, item 4).
+
+Reads two finished profiles of the same scenes and windows that differ only in the
+timestep, each with at least 2 seeds: FINE (dt = 1e-6 s, the former default) and COARSE
+(dt = 2e-6 s, the default now). Per (system, Γ) and observable, with n_f and n_c seeds:
+
+- the timestep's bias b = mean_c − mean_f and its standard error
+  SE_b = sqrt(s_c²/n_c + s_f²/n_f), and bias_t = |b| / SE_b;
+- the one-seed spread σ, pooled over both timesteps (the seeds' scatter is the pile's
+  chaos, not the timestep's: their ratio is listed);
+- the squared bias, less the part its own noise explains: b̂² = max(0, b² − SE_b²);
+- the rms error against the fine timestep's seed mean of what each choice reports:
+  one fine seed, E_1 = σ (and no spread to show); two coarse seeds,
+  E_2 = sqrt(σ²/2 + b̂²) (with a spread).
+
+Categorical outcomes (the wave state, the pile's motion class) are compared seed by seed.
+
+    .venv/bin/python bench/dt_vs_seeds.py FINE/results COARSE/results
+    .venv/bin/python bench/dt_vs_seeds.py --smoke --out DIR   # planted tables, no engine
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from bench.common import bench_parser, output_dir, write_results  # noqa: E402
+
+#: The paper's steady observables and the wave measures, as aggregate.csv names them.
+OBSERVABLES = ("peak_U", "collision_velocity", "tau_over_T", "tau_decay_over_T",
+               "flight_median_over_T", "transient_over_T", "r_Vx", "r_dVy", "r_dm", "r_dh",
+               "wave_amplitude_half", "wave_amplitude_quarter")
+CATEGORICAL = ("wave_state", "motion_class")
+KEYS = ["system", "Gamma"]
+
+
+def read_runs(results: Path) -> pd.DataFrame:
+    """A profile's per-run table (results/aggregate.csv), independent points only."""
+    table = pd.read_csv(results / "aggregate.csv")
+    if "branch" in table:
+        table = table[table["branch"] == "independent"]
+    return table
+
+
+def compare(fine: pd.DataFrame, coarse: pd.DataFrame) -> pd.DataFrame:
+    """The bias, spreads and rms errors per (system, Γ, observable)."""
+    rows = []
+    for key, f in fine.groupby(KEYS):
+        c = coarse[(coarse["system"] == key[0]) & np.isclose(coarse["Gamma"], key[1])]
+        for name in OBSERVABLES:
+            xf, xc = f[name].dropna().to_numpy(float), c[name].dropna().to_numpy(float)
+            if len(xf) < 2 or len(xc) < 2:
+                continue
+            sf, sc = xf.std(ddof=1), xc.std(ddof=1)
+            sigma = np.sqrt((sf**2 + sc**2) / 2)
+            bias = xc.mean() - xf.mean()
+            se = np.sqrt(sf**2 / len(xf) + sc**2 / len(xc))
+            b2 = max(0.0, bias**2 - se**2)
+            e1, e2 = sigma, np.sqrt(sigma**2 / 2 + b2)
+            rows.append({"system": key[0], "Gamma": key[1], "observable": name,
+                         "n_fine": len(xf), "n_coarse": len(xc),
+                         "fine_mean": xf.mean(), "fine_std": sf,
+                         "coarse_mean": xc.mean(), "coarse_std": sc,
+                         "spread_ratio": sc / sf if sf > 0 else np.nan,
+                         "bias": bias, "bias_se": se,
+                         "bias_t": abs(bias) / se if se > 0 else np.nan,
+                         "sigma": sigma, "E1_one_fine_seed": e1, "E2_two_coarse_seeds": e2,
+                         "E2_over_E1": e2 / e1 if e1 > 0 else np.nan})
+    return pd.DataFrame(rows)
+
+
+def states(fine: pd.DataFrame, coarse: pd.DataFrame) -> pd.DataFrame:
+    """Per (system, Γ) the categorical outcomes of every seed at both timesteps."""
+    rows = []
+    for key, f in fine.groupby(KEYS):
+        c = coarse[(coarse["system"] == key[0]) & np.isclose(coarse["Gamma"], key[1])]
+        row = {"system": key[0], "Gamma": key[1]}
+        for name in CATEGORICAL:
+            if name not in f or name not in c:
+                continue
+            row[f"{name}_fine"] = "/".join(f.sort_values("seed")[name].astype(str))
+            row[f"{name}_coarse"] = "/".join(c.sort_values("seed")[name].astype(str))
+            row[f"{name}_same_set"] = set(f[name].astype(str)) == set(c[name].astype(str))
+        rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def report(table: pd.DataFrame, cats: pd.DataFrame, fine: Path, coarse: Path) -> str:
+    """The markdown summary."""
+    wins = (table["E2_over_E1"] < 1).mean()
+    big = table[table["bias_t"] > 2]
+    lines = [
+        "# Two seeds at dt = 2e-6 s against one seed at 1e-6 s (bench/dt_vs_seeds.py)", "",
+        f"Fine: `{fine}`; coarse: `{coarse}`; independent points, the same scenes, windows "
+        "and analysis. Per observable: the timestep's bias b = coarse mean − fine mean in "
+        "standard errors (bias_t), the one-seed spread σ pooled over both timesteps, and "
+        "the rms error against the fine seed mean of one fine seed (E1 = σ) and of two "
+        "coarse seeds' mean (E2 = sqrt(σ²/2 + max(0, b² − SE²))). E2/E1 < 1: two coarse "
+        "seeds are the better use of the time; 1/√2 = 0.71 is the best they can do.", "",
+        f"Over {len(table)} (Γ, observable) pairs: E2 < E1 in {wins:.0%}; median E2/E1 "
+        f"{table['E2_over_E1'].median():.2f}; bias beyond 2 standard errors in {len(big)} "
+        f"({len(big) / max(len(table), 1):.0%}; about 5 % expected from noise alone); "
+        f"median coarse/fine seed spread {table['spread_ratio'].median():.2f}.", "",
+        "## Per observable (median over Γ)", "",
+        "| observable | pairs | median bias_t | max bias_t | median E2/E1 | E2 < E1 |",
+        "| --- | --- | --- | --- | --- | --- |"]
+    for name, g in table.groupby("observable", sort=False):
+        lines.append(f"| {name} | {len(g)} | {g['bias_t'].median():.2f} | "
+                     f"{g['bias_t'].max():.2f} | {g['E2_over_E1'].median():.2f} | "
+                     f"{(g['E2_over_E1'] < 1).mean():.0%} |")
+    if len(big):
+        lines += ["", "## Pairs with a bias beyond 2 standard errors", "",
+                  "| system | Γ | observable | fine mean ± std | coarse mean ± std | bias_t |",
+                  "| --- | --- | --- | --- | --- | --- |"]
+        for r in big.itertuples():
+            lines.append(f"| {r.system} | {r.Gamma:g} | {r.observable} | "
+                         f"{r.fine_mean:.4g} ± {r.fine_std:.2g} | "
+                         f"{r.coarse_mean:.4g} ± {r.coarse_std:.2g} | {r.bias_t:.1f} |")
+    lines += ["", "## Wave state and motion class, seed by seed (fine | coarse)", "",
+              "| system | Γ | wave state | motion class |", "| --- | --- | --- | --- |"]
+    for r in cats.to_dict("records"):
+        lines.append(f"| {r['system']} | {r['Gamma']:g} | "
+                     f"{r.get('wave_state_fine', '')} \\| {r.get('wave_state_coarse', '')} | "
+                     f"{r.get('motion_class_fine', '')} \\| "
+                     f"{r.get('motion_class_coarse', '')} |")
+    return "\n".join(lines)
+
+
+def planted(seed: int = 0) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Two tiny per-run tables for the smoke mode (8 seeds each): the coarse timestep
+    biases peak_U by 5 σ and leaves everything else unbiased."""
+    rng = np.random.default_rng(seed)
+    runs = []
+    for dt, shift in (("fine", 0.0), ("coarse", 5.0)):
+        for s in range(1, 9):
+            row = {"system": "main", "Gamma": 3.0, "seed": s, "branch": "independent",
+                   "wave_state": "f/2", "motion_class": "period 1"}
+            for name in OBSERVABLES:
+                row[name] = 1.0 + 0.01 * rng.standard_normal()
+            row["peak_U"] += 0.01 * shift
+            runs.append((dt, row))
+    frames = {dt: pd.DataFrame([r for d, r in runs if d == dt]) for dt in ("fine", "coarse")}
+    return frames["fine"], frames["coarse"]
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Compare the two profiles; write ``dt_vs_seeds.*``."""
+    parser = bench_parser(__doc__)
+    parser.add_argument("fine", type=Path, nargs="?", help="the dt = 1e-6 s profile's results/")
+    parser.add_argument("coarse", type=Path, nargs="?",
+                        help="the dt = 2e-6 s profile's results/")
+    args = parser.parse_args(argv)
+    out = output_dir(args)
+    if args.smoke:
+        fine, coarse = planted()
+        names = (Path("planted fine"), Path("planted coarse"))
+    else:
+        if args.fine is None or args.coarse is None:
+            parser.error("FINE and COARSE results folders are needed (or --smoke)")
+        fine, coarse = read_runs(args.fine), read_runs(args.coarse)
+        names = (args.fine, args.coarse)
+    table, cats = compare(fine, coarse), states(fine, coarse)
+    write_results("dt_vs_seeds", table, report(table, cats, *names),
+                  extra={"states": cats.to_dict("records")}, out=out)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
