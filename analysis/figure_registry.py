@@ -39,6 +39,7 @@ FIGURES: dict[str, str] = {
     "fig12_tube_flights": "analysis.sweep_figures:fig_tube",
     "fig13_reversal": "analysis.landing_figures:fig_reversal",
     "fig14_peak_U_impact": "analysis.landing_figures:fig_impact",
+    "fig15_contact_rate": "analysis.sweep_figures:fig_contact_rate",
 }
 
 
@@ -66,6 +67,9 @@ def skipped(cfg: dict[str, Any]) -> dict[str, str]:
         out["fig8_correlations"] = (f"no Γ of system '{opts['system']}' is at most "
                                     f"analysis.correlation_max_gamma = "
                                     f"{analysis['correlation_max_gamma']:g}")
+    if not cfg["vibrate"].get("contact_forces"):
+        out["fig15_contact_rate"] = ("vibrate.contact_forces is off: no per-disk contact "
+                                     "data for dU/dt = z·j")
     if opts.get("tube_system") is None:
         out["fig12_tube_flights"] = "no narrow-tube system (figures.tube_system)"
     for stem, key in (("fig1_U_t", "U_t_gammas"), ("fig3_U_a", "U_a_gammas"),

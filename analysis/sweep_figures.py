@@ -301,3 +301,70 @@ def fig_tube(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Fi
                  fontsize=10)
     ax.legend(frameon=False, fontsize=8)
     return fig
+
+
+#: Fig. 15's panels: (column stem of ContactRate, y label); each drawn for the decays
+#: (U peak to the next landing) and the flights.
+CONTACT_PANELS = (("z", "contacts per disk z"),
+                  ("k_per_T", "share of U one contact removes, k (per T)"),
+                  ("rate_per_T", "relative decay rate z k (per T)"))
+
+
+def _seed_mean(rows: pd.DataFrame, col: str, err: str | None = None) -> pd.DataFrame:
+    """Per Γ the seed mean of ``col`` and its error: the standard error over seeds where
+    there are several, else the run's own error column ``err`` (default ``<col>_err``;
+    NaN if it has none)."""
+    err = err or f"{col}_err"
+    g = rows.groupby("Gamma")[col]
+    out = pd.DataFrame({"mean": g.mean(), "n": g.count()})
+    own = rows.groupby("Gamma")[err].mean() if err in rows else np.nan
+    out["err"] = np.where(out["n"] > 1, g.std(ddof=1) / np.sqrt(out["n"]), own)
+    return out.reset_index()
+
+
+def fig_contact_rate(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
+    """Fig. 15: why U decays between impacts, against Γ (issue 20; runs with
+    ``vibrate.contact_forces``). dU/dt = z·j: τ_decay/T beside the contacts per disk z,
+    the share of U one contact removes per unit time k = −j/U and the rate z k, over the
+    decays (filled, marker by wave state) and the flights (line). The figure system's
+    independent runs at its first f; errors: the standard error over seeds, or with one
+    seed the run's block jackknife."""
+    rows = _system(table, opts["system"])
+    rows = rows[(rows["branch"] == "independent") & (rows["f"] == rows["f"].min())]
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    state = shown_state(rows).groupby(rows["Gamma"]).agg(lambda s: s.mode().iloc[0])
+    tau = _seed_mean(rows, "tau_decay_over_T", "tau_decay_err_over_T")
+    axes[0, 0].errorbar(tau["Gamma"], tau["mean"], tau["err"], color="0.3", lw=0.8, capsize=2)
+    for s in state.unique():
+        sel = tau["Gamma"].map(state) == s
+        _mark(axes[0, 0], tau.loc[sel, "Gamma"], tau.loc[sel, "mean"], s, s=22, zorder=3)
+    axes[0, 0].set_ylabel("τ_decay / T")
+    axes[0, 0].legend(frameon=False, fontsize=7, title="wave state", title_fontsize=7,
+                      loc="upper left")
+    for ax, (stem, label) in zip(axes.flat[1:], CONTACT_PANELS, strict=True):
+        for window, style in (("decay", "-"), ("flight", ":")):
+            col = f"contact_{window}_{stem}"
+            if col not in rows or not np.isfinite(rows[col]).any():
+                continue
+            m = _seed_mean(rows, col)
+            ax.errorbar(m["Gamma"], m["mean"], m["err"], ls=style, color="0.3", lw=0.8,
+                        capsize=2, label=f"over the {window}s")
+            if window == "decay":
+                for s in state.unique():
+                    sel = m["Gamma"].map(state) == s
+                    ax.scatter(m.loc[sel, "Gamma"], m.loc[sel, "mean"], s=22, zorder=3,
+                               marker=STATE_MARKERS[s][0], facecolors="none",
+                               edgecolors=STATE_MARKERS[s][1])
+        ax.set_ylabel(label)
+        ax.legend(frameon=False, fontsize=7)
+    if not any(c.startswith("contact_decay_") for c in rows):
+        axes[0, 1].text(0.5, 0.5, "no contact data:\nvibrate.contact_forces is off",
+                        ha="center", va="center", transform=axes[0, 1].transAxes)
+    closure = rows.get("contact_flight_closure", pd.Series(dtype=float)).median()
+    seeds = rows["seed"].nunique()
+    fig.suptitle(f"dU/dt = z·j over the steady decays ({seeds} seed{'s' * (seeds > 1)}); "
+                 f"flight closure |z·j − dU/dt| / rms dU/dt: median {closure:.2f}",
+                 fontsize=9)
+    for ax in axes[1]:
+        ax.set_xlabel("Γ")
+    return fig

@@ -6,6 +6,7 @@ from __future__ import annotations
 import gzip
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from analysis import contact_rate as cr
@@ -186,3 +187,45 @@ def test_runs_without_the_key_get_no_contact_scalars(vibrated):
     obs = analyse_run(vibrated, load_config(tiny_config())["analysis"],
                       out_dir=vibrated.parent / "no_contacts")
     assert not [k for k in obs if k.startswith("contact_")]
+
+
+def _planted_sweep() -> pd.DataFrame:
+    """Two seeds at three Γ with planted ContactRate scalars (rate = z k by construction)."""
+    rows = []
+    for seed, shift in ((1, -0.05), (2, 0.05)):
+        for gamma, z, k in ((2.0, 0.6, 4.0), (3.0, 0.35, 2.4), (4.5, 0.7, 8.0)):
+            row = {"system": "main", "branch": "independent", "f": 10.0, "seed": seed,
+                   "Gamma": gamma, "wave_state": "f/2" if gamma < 4 else "none",
+                   "tau_decay_over_T": 1 / (z * k), "tau_decay_err_over_T": 0.01}
+            for window, scale in (("decay", 1.0), ("flight", 0.5)):
+                zw, kw = scale * (z + shift), k
+                row.update({f"contact_{window}_z": zw, f"contact_{window}_z_err": 0.01,
+                            f"contact_{window}_k_per_T": kw,
+                            f"contact_{window}_rate_per_T": zw * kw,
+                            f"contact_{window}_closure": 0.1})
+            rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def test_fig15_draws_the_seed_means_and_their_standard_errors(tmp_path):
+    """Fig. 15 on a planted 2-seed sweep: the decay curve of each panel is the seed mean,
+    its error bar the standard error over seeds (here |shift| = 0.05 in z: 0.05 · √2 / √2);
+    a config without vibrate.contact_forces skips the figure and says why."""
+    from analysis.figure_registry import skipped
+    from analysis.sweep_figures import fig_contact_rate
+
+    table = _planted_sweep()
+    fig = fig_contact_rate(tmp_path, {"system": "main"}, table)
+    z_ax = fig.axes[1]
+    decay = z_ax.containers[0]  # the first errorbar drawn: over the decays
+    line, _caps, (bars,) = decay
+    np.testing.assert_allclose(np.asarray(line.get_ydata(), float), [0.6, 0.35, 0.7])
+    half_heights = [abs(seg[1, 1] - seg[0, 1]) / 2 for seg in bars.get_segments()]
+    np.testing.assert_allclose(half_heights, [0.05] * 3)  # std 0.0707 / √2
+    rate_line = fig.axes[3].containers[0][0]
+    np.testing.assert_allclose(np.asarray(rate_line.get_ydata(), float),
+                               [0.6 * 4.0, 0.35 * 2.4, 0.7 * 8.0])
+    assert "vibrate.contact_forces is off" in skipped(load_config(tiny_config()))[
+        "fig15_contact_rate"]
+    on = load_config(tiny_config(vibrate={"contact_forces": True}))
+    assert "fig15_contact_rate" not in skipped(on)

@@ -141,10 +141,11 @@ def test_ctrl_c_then_plain_rerun_continues(tmp_path):
     assert (interrupted / "summary.json").exists()
     assert not list(interrupted.glob("*.incomplete")) and not list(interrupted.glob("*.part*"))
     # end to end: every figure from a system not called main, without a figures block
-    # (but the tube's, which a config of one system skips; and the wave figures say that
-    # 4-period runs leave no wave state)
+    # (but the tube's, which a config of one system skips, and the contact rate's, which a
+    # run without vibrate.contact_forces skips; and the wave figures say that 4-period runs
+    # leave no wave state)
     for stem in FIGURES:
-        if stem == "fig12_tube_flights":
+        if stem in ("fig12_tube_flights", "fig15_contact_rate"):
             assert not (work / "figures" / f"{stem}.png").exists()
             continue
         least = 4_000 if stem in WAVE_FIGURES else 10_000

@@ -12,7 +12,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from analysis.figure_registry import FIGURES
+from analysis.figure_registry import FIGURES, skipped
 from granwave.config import load_config
 from granwave.plan import find_point, job_priority, points, runtime_minutes, vibrate_params
 from tests.conftest import ROOT
@@ -64,7 +64,11 @@ def test_quick_profile_on_liggghts(quick_liggghts, quick_run):
     LAMMPS's statistically (chaotic runs from differently relaxed piles)."""
     lig = pd.read_csv(quick_liggghts / "results" / "aggregate.csv").set_index(["system", "Gamma"])
     lam = pd.read_csv(quick_run / "results" / "aggregate.csv").set_index(["system", "Gamma"])
+    skip = skipped(load_config(quick_liggghts / "config.yaml"))
     for stem in FIGURES:
+        if stem in skip:  # fig15: the quick profile records no contact forces
+            assert not (quick_liggghts / "figures" / f"{stem}.png").exists(), stem
+            continue
         least = 4_000 if stem in WAVE_FIGURES else 10_000
         assert (quick_liggghts / "figures" / f"{stem}.png").stat().st_size > least
     summary = (quick_liggghts / "results" / "main" / "seed1" / "G3_f10" / "summary.json")
@@ -86,7 +90,12 @@ def test_quick_profile_end_to_end(quick_run):
     for name in ("vibrate.lmp", "params.json", "log.lammps", "series.txt",
                  "dump.lammpstrj.gz", "summary.json", "observables.json", "U_p.csv"):
         assert (run / name).stat().st_size > 0, name
+    skip = skipped(load_config(quick_run / "config.yaml"))
+    assert set(skip) == {"fig15_contact_rate"}
     for stem in FIGURES:
+        if stem in skip:
+            assert not (quick_run / "figures" / f"{stem}.png").exists(), stem
+            continue
         # the quick runs are too short for a wave state: those figures say so, and no more
         least = 4_000 if stem in WAVE_FIGURES else 10_000
         for ext in ("png", "pdf"):
