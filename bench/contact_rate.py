@@ -68,7 +68,7 @@ PROFILE = ROOT / "config" / "contacts.yaml"
 FROM_RUN = ("wave_state", "tau_over_T", "tau_decay_over_T", "tau_floor_over_T", "peak_U")
 
 
-#: The default profile's wave states of the main runs at f = 10 Hz (seed 1, 60 periods;
+#: The default profile's wave states of the main runs at f = 10 Hz (seed 1, 60 periods, dt = 1e-6 s;
 #: README): a 34-period run keeps too few steady periods for the classifier's own call.
 DEFAULT_STATES = {1.5: "none", 2.0: "f/2", 2.5: "f/2", 3.0: "f/2", 3.5: "f/2", 4.0: "f/4",
                   4.5: "none"}

@@ -108,7 +108,7 @@ def test_an_onset_within_its_errors_of_the_bracket_is_kept():
 
 # ---- (4) enough runs in the state --------------------------------------------------------
 
-#: The default profile's main system at 10 Hz (docs/default_profile/aggregate.csv):
+#: The default profile's main system at 10 Hz (docs/default_profile_dt1e-6/aggregate.csv):
 #: Γ, state, secondary, f/2 A and spread, f/4 A and spread, blocks.
 DEFAULT_10HZ = [
     (1.5, "other", "", 0.0155, 0.0080, 0.0419, 0.0092, 14),
