@@ -2,8 +2,9 @@
 default profile's 30 minutes (issue 21, item 4).
 
 Reads two finished profiles of the same scenes and windows that differ only in the
-timestep, each with at least 2 seeds: FINE (dt = 1e-6 s, the former default) and COARSE
-(dt = 2e-6 s, the default now). Per (system, Γ) and observable, with n_f and n_c seeds:
+timestep: FINE (dt = 1e-6 s, the former default; 1 seed or more) and COARSE (dt = 2e-6 s,
+the default now; at least 2 seeds). Per (system, Γ) and observable, with n_f and n_c
+seeds (with one fine seed, its spread is taken to be the coarse seeds'):
 
 - the timestep's bias b = mean_c − mean_f and its standard error
   SE_b = sqrt(s_c²/n_c + s_f²/n_f), and bias_t = |b| / SE_b;
@@ -56,9 +57,11 @@ def compare(fine: pd.DataFrame, coarse: pd.DataFrame) -> pd.DataFrame:
         c = coarse[(coarse["system"] == key[0]) & np.isclose(coarse["Gamma"], key[1])]
         for name in OBSERVABLES:
             xf, xc = f[name].dropna().to_numpy(float), c[name].dropna().to_numpy(float)
-            if len(xf) < 2 or len(xc) < 2:
+            if len(xf) < 1 or len(xc) < 2:
                 continue
-            sf, sc = xf.std(ddof=1), xc.std(ddof=1)
+            sc = xc.std(ddof=1)
+            # one fine seed has no spread of its own: the coarse seeds' stands in for it
+            sf = xf.std(ddof=1) if len(xf) > 1 else sc
             sigma = np.sqrt((sf**2 + sc**2) / 2)
             bias = xc.mean() - xf.mean()
             se = np.sqrt(sf**2 / len(xf) + sc**2 / len(xc))
@@ -68,7 +71,7 @@ def compare(fine: pd.DataFrame, coarse: pd.DataFrame) -> pd.DataFrame:
                          "n_fine": len(xf), "n_coarse": len(xc),
                          "fine_mean": xf.mean(), "fine_std": sf,
                          "coarse_mean": xc.mean(), "coarse_std": sc,
-                         "spread_ratio": sc / sf if sf > 0 else np.nan,
+                         "spread_ratio": sc / sf if sf > 0 and len(xf) > 1 else np.nan,
                          "bias": bias, "bias_se": se,
                          "bias_t": abs(bias) / se if se > 0 else np.nan,
                          "sigma": sigma, "E1_one_fine_seed": e1, "E2_two_coarse_seeds": e2,
