@@ -1,5 +1,8 @@
 # granwave — smoke profile: the whole DAG on small, short runs (about two minutes on 2 cores).
 # Used by the end-to-end test: snakemake --cores 2 --configfile config/quick.yaml
+# dt = 2e-6 s (the default's accuracy front at 2 %): a quarter of the paper's steps
+accuracy: 0.02
+
 seeds: [1]
 
 systems:
@@ -15,7 +18,7 @@ systems:
     f: [10.0]
 
 relax:
-  steps: 300000
+  steps: 75000         # 0.15 s at dt = 2e-6
 
 vibrate:
   periods: 10

@@ -233,7 +233,7 @@ def test_config_overrides_layer_on_config_yaml(tmp_path):
     assert _rules(proc.stdout)["pack"] == 4 and _rules(proc.stdout)["vibrate"] == 6
     proc = _plain_snakemake(tmp_path, "-n", "--config", "vibrate={periods: 0.01}")
     assert proc.returncode != 0
-    assert "config key 'vibrate.periods' = 0.01 runs 2000 steps" in proc.stdout
+    assert "config key 'vibrate.periods' = 0.01 runs 500 steps" in proc.stdout
     # a config file without systems
     (tmp_path / "empty.yaml").write_text("seeds: [1]\n")
     proc = _plain_snakemake(tmp_path, "-n", "--configfile", str(tmp_path / "empty.yaml"))
@@ -242,8 +242,11 @@ def test_config_overrides_layer_on_config_yaml(tmp_path):
 
 
 def test_exponent_numbers_in_a_config_file(tmp_path):
-    text = (ROOT / "config" / "quick.yaml").read_text().replace("steps: 300000", "steps: 3e5")
-    (tmp_path / "config.yaml").write_text(text + "timestep: 1e-6\n")
+    text = (ROOT / "config" / "quick.yaml").read_text()
+    assert "steps: 75000" in text and "accuracy: 0.02" in text
+    text = text.replace("steps: 75000", "steps: 7.5e4").replace("accuracy: 0.02",
+                                                               "timestep: 2e-6")
+    (tmp_path / "config.yaml").write_text(text)
     proc = _plain_snakemake(tmp_path, "-n", "--quiet", "rules")
     assert proc.returncode == 0, proc.stderr
 
