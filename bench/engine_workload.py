@@ -5,8 +5,9 @@ bench/engine.py times 1e5 steps from rest (half a period with every contact clos
 past the determinism horizon the cost per step follows the trajectory (contacts closed
 in the landing, open in flight), so what a profile costs is only measured on whole
 points. Here the main scene (W = 16 cm, N = 800, f = 10 Hz) is vibrated for whole runs
-(by default the fast and phase profiles' dt = 2e-6 s and the fast profile's 44 periods)
-at several Γ and seeds, on three decks of the same physics:
+from the relaxed pile (by default 30 periods at the profiles' dt = 2e-6 s: the take-off
+from rest, the transient and the steady state, as a profile's point runs them) at
+several Γ and seeds, on three decks of the same physics:
 
 - ``lammps lab``: LAMMPS, the plate wiggles (every profile's deck);
 - ``lammps plate``: LAMMPS in the plate frame (the plate rests, gravity oscillates);
@@ -21,7 +22,7 @@ and the machine's stolen share over the run (/proc/stat; a virtual machine's hos
 take CPU away from it). The summary: per variant and Γ the mean and spread over seeds,
 the paired ratio to ``lammps lab`` on the same (Γ, seed), and each variant's total.
 
-    .venv/bin/python bench/engine_workload.py        # about 15 minutes on 2 cores
+    .venv/bin/python bench/engine_workload.py        # about 12 minutes on 2 cores
     .venv/bin/python bench/engine_workload.py --smoke --out DIR   # tiny, seconds
 """
 
@@ -64,7 +65,7 @@ class Sizes:
     scene: tuple[float, int] = (16.0, 800)
     gammas: tuple[float, ...] = (2.0, 3.0, 5.0)
     seeds: tuple[int, ...] = (1, 2)
-    periods: float = 44.0
+    periods: float = 30.0
     timestep: float = 2e-6
     relax_steps: int = 250_000
 
