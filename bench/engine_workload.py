@@ -23,11 +23,13 @@ take CPU away from it). The summary: per variant and Γ the mean and spread over
 the paired ratio to ``lammps lab`` on the same (Γ, seed), and each variant's total.
 
     .venv/bin/python bench/engine_workload.py        # about 12 minutes on 2 cores
+    .venv/bin/python bench/engine_workload.py --timesteps  # dt against dt/2, same points
     .venv/bin/python bench/engine_workload.py --smoke --out DIR   # tiny, seconds
 """
 
 from __future__ import annotations
 
+import re
 import resource
 import sys
 import tempfile
@@ -48,11 +50,17 @@ from decks import stages  # noqa: E402
 from granwave.formats import PACK_DATA, PACK_META, RELAX_DIR, RELAX_RESTART  # noqa: E402
 from granwave.plan import Point, relax_params, vibrate_params  # noqa: E402
 
-#: (label, engine, frame)
-VARIANTS: tuple[tuple[str, str, str], ...] = (
-    ("lammps lab", "lammps", "lab"),
-    ("lammps plate", "lammps", "plate"),
-    ("liggghts plate", "liggghts", "plate"),
+#: (label, engine, frame, timestep factor): the engine comparison.
+VARIANTS: tuple[tuple[str, str, str, float], ...] = (
+    ("lammps lab", "lammps", "lab", 1.0),
+    ("lammps plate", "lammps", "plate", 1.0),
+    ("liggghts plate", "liggghts", "plate", 1.0),
+)
+#: ``--timesteps``: what half the timestep costs on the same points (the same physical
+#: run and relaxation lengths, twice the steps).
+DT_VARIANTS: tuple[tuple[str, str, str, float], ...] = (
+    ("lammps lab", "lammps", "lab", 1.0),
+    ("lammps lab, dt/2", "lammps", "lab", 0.5),
 )
 REFERENCE = "lammps lab"
 
@@ -74,27 +82,33 @@ class Sizes:
 SMOKE = Sizes(scene=(2.0, 30), gammas=(3.0,), seeds=(1, 2), periods=3.0, relax_steps=100_000)
 
 
-def config(engine: str, frame: str, size: Sizes) -> dict[str, Any]:
-    """The validated config of one variant."""
+def config(engine: str, frame: str, size: Sizes, factor: float = 1.0) -> dict[str, Any]:
+    """The validated config of one variant (timestep ``factor`` × the sizes')."""
     width, n = size.scene
     return scene_config({"W": width, "N": n, "Gamma": list(size.gammas), "f": [10.0]},
-                        engine={"name": engine, "frame": frame}, timestep=size.timestep,
-                        relax={"steps": size.relax_steps}, vibrate={"periods": size.periods})
+                        engine={"name": engine, "frame": frame},
+                        timestep=size.timestep * factor,
+                        relax={"steps": round(size.relax_steps / factor)},
+                        vibrate={"periods": size.periods})
 
 
-def _variant(label: str) -> tuple[str, str]:
-    return next((e, fr) for lab, e, fr in VARIANTS if lab == label)
+def _variant(label: str) -> tuple[str, str, float]:
+    return next((e, fr, k) for lab, e, fr, k in (*VARIANTS, *DT_VARIANTS) if lab == label)
 
 
 def relax(label: str, seed: int, root: Path, size: Sizes) -> Path:
     """Pack and relax the pile of one variant and seed; the restart."""
     cfg = config(*_variant(label), size)
-    work = root / label.replace(" ", "_") / f"seed{seed}"
+    work = root / _folder(label) / f"seed{seed}"
     work.mkdir(parents=True, exist_ok=True)
     params = relax_params(cfg, "bench", seed)
     stages.pack(params, work / PACK_DATA, work / PACK_META)
     stages.relax(params, work / PACK_DATA, work / RELAX_DIR)
     return work / RELAX_DIR / RELAX_RESTART
+
+
+def _folder(label: str) -> str:
+    return re.sub(r"\W+", "_", label)
 
 
 def _cpu_children() -> float:
@@ -112,7 +126,7 @@ def vibrate(label: str, gamma: float, seed: int, restart: Path, root: Path,
             size: Sizes) -> dict[str, Any]:
     """One whole vibrate point of one variant; its timings."""
     cfg = config(*_variant(label), size)
-    work = root / label.replace(" ", "_") / f"seed{seed}" / f"G{gamma:g}"
+    work = root / _folder(label) / f"seed{seed}" / f"G{gamma:g}"
     cpu0, stat0, t0 = _cpu_children(), _stat(), time.perf_counter()
     summary = stages.vibrate(vibrate_params(cfg, Point("bench", seed, gamma, 10.0)),
                              restart, work)
@@ -173,11 +187,14 @@ def report(runs: pd.DataFrame, table: pd.DataFrame, size: Sizes) -> str:
         f"{size.periods:g} periods per point from the relaxed pile (its own per engine "
         f"and seed, {size.relax_steps} relaxation steps); Γ = "
         f"{', '.join(f'{g:g}' for g in size.gammas)}; seeds "
-        f"{', '.join(map(str, size.seeds))}. Three decks of the same physics, 2 workers, "
-        "the variants of one (Γ, seed) side by side in rotated order. Loop: the engine's "
-        "loop time; ratio: the total loop time over `lammps lab`'s on the same (Γ, seed) "
-        "(< 1: faster), with the per-run range; CPU: the engine process's user + system "
-        "time.", "",
+        f"{', '.join(map(str, size.seeds))}. "
+        + ("LAMMPS lab at the timestep and at half of it (twice the steps, the same "
+           "physical run and relaxation), " if "lammps lab, dt/2" in set(runs["variant"])
+           else "Three decks of the same physics, ")
+        + "2 workers, the variants of one (Γ, seed) side by side in rotated order. Loop: "
+        "the engine's loop time; ratio: the total loop time over `lammps lab`'s on the "
+        "same (Γ, seed) (< 1: faster), with the per-run range; CPU: the engine process's "
+        "user + system time.", "",
         f"Stolen share of the machine's CPU over the runs (the host's other guests): "
         f"median {runs['steal_share'].median():.1%} "
         f"({runs['steal_share'].min():.1%}–{runs['steal_share'].max():.1%}).", "",
@@ -199,10 +216,15 @@ def report(runs: pd.DataFrame, table: pd.DataFrame, size: Sizes) -> str:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Relax, run every variant's points, write ``engine_workload.*``."""
-    args = bench_parser(__doc__).parse_args(argv)
+    parser = bench_parser(__doc__)
+    parser.add_argument("--timesteps", action="store_true",
+                        help="instead of the engines: LAMMPS lab at the timestep and at half "
+                        "of it (engine_workload_dt.*)")
+    args = parser.parse_args(argv)
     out = output_dir(args)
     size = SMOKE if args.smoke else Sizes()
-    labels = [v[0] for v in VARIANTS]
+    labels = [v[0] for v in (DT_VARIANTS if args.timesteps else VARIANTS)]
+    name = "engine_workload_dt" if args.timesteps else "engine_workload"
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         with ProcessPoolExecutor(2) as pool:
@@ -212,16 +234,16 @@ def main(argv: Sequence[str] | None = None) -> int:
             jobs, k = [], 0
             for gamma in size.gammas:
                 for seed in size.seeds:
-                    for lab in labels[k % 3:] + labels[:k % 3]:
+                    for lab in labels[k % len(labels):] + labels[:k % len(labels)]:
                         jobs.append(pool.submit(vibrate, lab, gamma, seed, piles[lab, seed],
                                                 root, size))
                     k += 1
             runs = pd.DataFrame([j.result() for j in jobs])
     table = summarise(runs)
     runs = paired(runs)
-    write_results("engine_workload", table, report(runs, table, size),
+    write_results(name, table, report(runs, table, size),
                   extra={"runs": runs.to_dict("records"), "sizes": size.__dict__}, out=out)
-    runs.to_csv(out / "engine_workload_runs.csv", index=False)
+    runs.to_csv(out / f"{name}_runs.csv", index=False)
     return 0
 
 

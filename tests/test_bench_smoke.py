@@ -89,7 +89,8 @@ MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifur
             "bifurcation_gamma", "timestep", "timestep_front", "cross_engine", "scaling",
             "tube", "convergence", "convergence_runs", "fast_vs_default", "model_variants",
             "model_variants_runs", "job_overhead", "engine_options", "contact_rate",
-            "contact_rate_phase", "engine_workload", "engine_workload_runs", "dt_vs_seeds")
+            "contact_rate_phase", "engine_workload", "engine_workload_runs",
+            "engine_workload_dt", "engine_workload_dt_runs", "dt_vs_seeds")
 #: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
 PROFILE = {
     "accuracy": 0.02, "seeds": [1],
@@ -245,8 +246,8 @@ def test_full_sizes_are_valid_configs():
     for dt in (*eo.dts, eo.relax_dt):
         for periods in (eo.periods, eo.warm_periods):
             engine_options.config(dt, periods, eo)
-    for _, name, frame in engine_workload.VARIANTS:
-        engine_workload.config(name, frame, engine_workload.Sizes())
+    for _, name, frame, factor in (*engine_workload.VARIANTS, *engine_workload.DT_VARIANTS):
+        engine_workload.config(name, frame, engine_workload.Sizes(), factor)
     mv = model_variants.Sizes()
     for code in mv.variants:
         for system in mv.systems():
@@ -475,6 +476,12 @@ def test_engine_workload_smoke(tmp_path):
     assert np.allclose(ref[["loop_ratio", "cpu_ratio"]], 1.0)
     runs = pd.read_csv(tmp_path / "engine_workload_runs.csv")
     assert len(runs) == 3 * 2 and (runs["steal_share"].between(0, 1)).all()
+    assert engine_workload.main(["--smoke", "--out", str(tmp_path), "--timesteps"]) == 0
+    dt = pd.read_csv(tmp_path / "engine_workload_dt_runs.csv")
+    half = dt[dt["variant"] == "lammps lab, dt/2"]
+    ref = dt[dt["variant"] == engine_workload.REFERENCE]
+    assert len(half) == len(ref) == 2
+    assert (half["steps"].to_numpy() == 2 * ref["steps"].to_numpy()).all()
 
 
 def test_dt_vs_seeds_finds_a_planted_timestep_bias(tmp_path):
@@ -483,10 +490,13 @@ def test_dt_vs_seeds_finds_a_planted_timestep_bias(tmp_path):
     assert dt_vs_seeds.main(["--smoke", "--out", str(tmp_path)]) == 0
     t = read_table(tmp_path, "dt_vs_seeds", {"observable", "bias_t", "E2_over_E1"})
     peak = t.set_index("observable").loc["peak_U"]
-    assert peak["bias_t"] > 2 and peak["E2_over_E1"] > 1.5
+    assert peak["bias_t"] > 2 and peak["E2_over_E1"] > 1.5 and peak["p_value"] < 1e-3
     others = t[t["observable"] != "peak_U"]
     assert (others["E2_over_E1"] < 1.5).all()
-    assert "peak_U" in (tmp_path / "dt_vs_seeds.md").read_text().split("beyond 2 standard")[-1]
+    assert "peak_U" in (tmp_path / "dt_vs_seeds.md").read_text().split("p < 0.05")[-1]
+    fisher = {r["observable"]: r["fisher_p"] for r in
+              json.loads((tmp_path / "dt_vs_seeds.json").read_text())["fisher"]}
+    assert fisher["peak_U"] < 1e-3 and fisher["r_Vx"] > 1e-3
 
 
 def test_job_overhead_smoke(tmp_path):
