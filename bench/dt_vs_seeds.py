@@ -7,7 +7,11 @@ the default now; at least 2 seeds). Per (system, Γ) and observable, with n_f an
 seeds (with one fine seed, its spread is taken to be the coarse seeds'):
 
 - the timestep's bias b = mean_c − mean_f and its standard error
-  SE_b = sqrt(s_c²/n_c + s_f²/n_f), and bias_t = |b| / SE_b;
+  SE_b = sqrt(s_c²/n_c + s_f²/n_f), bias_t = |b| / SE_b, and its two-sided p-value from
+  Student's t with the Welch–Satterthwaite degrees of freedom (with one fine seed, n_c − 1:
+  two coarse seeds give 1, whose t has heavy tails: |t| > 12.7 for p < 0.05);
+- per observable over every Γ, Fisher's combination of those p-values (the runs at
+  different Γ are independent): whether the timestep moves the observable anywhere;
 - the one-seed spread σ, pooled over both timesteps (the seeds' scatter is the pile's
   chaos, not the timestep's: their ratio is listed);
 - the squared bias, less the part its own noise explains: b̂² = max(0, b² − SE_b²);
@@ -29,6 +33,7 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+from scipy import stats
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -65,6 +70,7 @@ def compare(fine: pd.DataFrame, coarse: pd.DataFrame) -> pd.DataFrame:
             sigma = np.sqrt((sf**2 + sc**2) / 2)
             bias = xc.mean() - xf.mean()
             se = np.sqrt(sf**2 / len(xf) + sc**2 / len(xc))
+            dof = welch_dof(sf, len(xf), sc, len(xc))
             b2 = max(0.0, bias**2 - se**2)
             e1, e2 = sigma, np.sqrt(sigma**2 / 2 + b2)
             rows.append({"system": key[0], "Gamma": key[1], "observable": name,
@@ -73,9 +79,34 @@ def compare(fine: pd.DataFrame, coarse: pd.DataFrame) -> pd.DataFrame:
                          "coarse_mean": xc.mean(), "coarse_std": sc,
                          "spread_ratio": sc / sf if sf > 0 and len(xf) > 1 else np.nan,
                          "bias": bias, "bias_se": se,
-                         "bias_t": abs(bias) / se if se > 0 else np.nan,
+                         "bias_t": abs(bias) / se if se > 0 else np.nan, "dof": dof,
+                         "p_value": float(2 * stats.t.sf(abs(bias) / se, dof))
+                         if se > 0 else np.nan,
                          "sigma": sigma, "E1_one_fine_seed": e1, "E2_two_coarse_seeds": e2,
                          "E2_over_E1": e2 / e1 if e1 > 0 else np.nan})
+    return pd.DataFrame(rows)
+
+
+def welch_dof(sf: float, nf: int, sc: float, nc: int) -> float:
+    """The Welch–Satterthwaite degrees of freedom of the difference of two means; with one
+    fine seed (its spread borrowed from the coarse seeds) those of the coarse spread."""
+    if nf < 2:
+        return float(nc - 1)
+    a, b = sf**2 / nf, sc**2 / nc
+    if a + b == 0:
+        return float(nf + nc - 2)
+    return float((a + b) ** 2 / (a**2 / (nf - 1) + b**2 / (nc - 1)))
+
+
+def combined(table: pd.DataFrame) -> pd.DataFrame:
+    """Per observable, Fisher's combination of its p-values over Γ and systems."""
+    rows = []
+    for name, g in table.groupby("observable", sort=False):
+        p = g["p_value"].dropna().clip(lower=1e-300)
+        chi2 = float(-2 * np.log(p).sum())
+        rows.append({"observable": name, "pairs": len(p), "fisher_chi2": chi2,
+                     "fisher_p": float(stats.chi2.sf(chi2, 2 * len(p))),
+                     "median_E2_over_E1": g["E2_over_E1"].median()})
     return pd.DataFrame(rows)
 
 
@@ -98,34 +129,39 @@ def states(fine: pd.DataFrame, coarse: pd.DataFrame) -> pd.DataFrame:
 def report(table: pd.DataFrame, cats: pd.DataFrame, fine: Path, coarse: Path) -> str:
     """The markdown summary."""
     wins = (table["E2_over_E1"] < 1).mean()
-    big = table[table["bias_t"] > 2]
+    big = table[table["p_value"] < 0.05]
+    fisher = combined(table).set_index("observable")
     lines = [
-        "# Two seeds at dt = 2e-6 s against one seed at 1e-6 s (bench/dt_vs_seeds.py)", "",
+        "# Two seeds at dt = 2e-6 s against the finer dt = 1e-6 s (bench/dt_vs_seeds.py)", "",
         f"Fine: `{fine}`; coarse: `{coarse}`; independent points, the same scenes, windows "
         "and analysis. Per observable: the timestep's bias b = coarse mean − fine mean in "
-        "standard errors (bias_t), the one-seed spread σ pooled over both timesteps, and "
-        "the rms error against the fine seed mean of one fine seed (E1 = σ) and of two "
-        "coarse seeds' mean (E2 = sqrt(σ²/2 + max(0, b² − SE²))). E2/E1 < 1: two coarse "
-        "seeds are the better use of the time; 1/√2 = 0.71 is the best they can do.", "",
-        f"Over {len(table)} (Γ, observable) pairs: E2 < E1 in {wins:.0%}; median E2/E1 "
-        f"{table['E2_over_E1'].median():.2f}; bias beyond 2 standard errors in {len(big)} "
-        f"({len(big) / max(len(table), 1):.0%}; about 5 % expected from noise alone); "
-        f"median coarse/fine seed spread {table['spread_ratio'].median():.2f}.", "",
-        "## Per observable (median over Γ)", "",
-        "| observable | pairs | median bias_t | max bias_t | median E2/E1 | E2 < E1 |",
+        "standard errors (bias_t) with its p-value (Student's t, Welch–Satterthwaite "
+        "degrees of freedom), the one-seed spread σ pooled over both timesteps, and the rms "
+        "error against the fine seed mean of one fine seed (E1 = σ) and of two coarse "
+        "seeds' mean (E2 = sqrt(σ²/2 + max(0, b² − SE²))); E2/E1 < 1: two coarse seeds are "
+        "the better use of the time, 1/√2 = 0.71 the best they can do. With one fine seed "
+        "its spread is the coarse seeds' and the t has n_c − 1 degrees of freedom. Per "
+        "observable, Fisher's combination of the p-values over every Γ tests whether the "
+        "timestep moves it anywhere.", "",
+        f"Over {len(table)} (Γ, observable) pairs: p < 0.05 in {len(big)} "
+        f"({len(big) / max(len(table), 1):.0%}; 5 % expected from noise alone); E2 < E1 in "
+        f"{wins:.0%}, median E2/E1 {table['E2_over_E1'].median():.2f}.", "",
+        "## Per observable", "",
+        "| observable | pairs | p < 0.05 | median bias_t | Fisher p (all Γ) | median E2/E1 |",
         "| --- | --- | --- | --- | --- | --- |"]
     for name, g in table.groupby("observable", sort=False):
-        lines.append(f"| {name} | {len(g)} | {g['bias_t'].median():.2f} | "
-                     f"{g['bias_t'].max():.2f} | {g['E2_over_E1'].median():.2f} | "
-                     f"{(g['E2_over_E1'] < 1).mean():.0%} |")
+        lines.append(f"| {name} | {len(g)} | {(g['p_value'] < 0.05).sum()} | "
+                     f"{g['bias_t'].median():.2f} | {fisher.loc[name, 'fisher_p']:.3g} | "
+                     f"{g['E2_over_E1'].median():.2f} |")
     if len(big):
-        lines += ["", "## Pairs with a bias beyond 2 standard errors", "",
-                  "| system | Γ | observable | fine mean ± std | coarse mean ± std | bias_t |",
-                  "| --- | --- | --- | --- | --- | --- |"]
+        lines += ["", "## Pairs with p < 0.05", "",
+                  "| system | Γ | observable | fine mean ± std | coarse mean ± std | bias_t | "
+                  "p |", "| --- | --- | --- | --- | --- | --- | --- |"]
         for r in big.itertuples():
             lines.append(f"| {r.system} | {r.Gamma:g} | {r.observable} | "
                          f"{r.fine_mean:.4g} ± {r.fine_std:.2g} | "
-                         f"{r.coarse_mean:.4g} ± {r.coarse_std:.2g} | {r.bias_t:.1f} |")
+                         f"{r.coarse_mean:.4g} ± {r.coarse_std:.2g} | {r.bias_t:.1f} | "
+                         f"{r.p_value:.2g} |")
     lines += ["", "## Wave state and motion class, seed by seed (fine | coarse)", "",
               "| system | Γ | wave state | motion class |", "| --- | --- | --- | --- |"]
     for r in cats.to_dict("records"):
@@ -171,7 +207,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         names = (args.fine, args.coarse)
     table, cats = compare(fine, coarse), states(fine, coarse)
     write_results("dt_vs_seeds", table, report(table, cats, *names),
-                  extra={"states": cats.to_dict("records")}, out=out)
+                  extra={"states": cats.to_dict("records"),
+                         "fisher": combined(table).to_dict("records")}, out=out)
     return 0
 
 

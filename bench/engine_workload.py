@@ -24,6 +24,8 @@ the paired ratio to ``lammps lab`` on the same (Γ, seed), and each variant's to
 
     .venv/bin/python bench/engine_workload.py        # about 12 minutes on 2 cores
     .venv/bin/python bench/engine_workload.py --timesteps  # dt against dt/2, same points
+    .venv/bin/python bench/engine_workload.py --timestep 5e-7 --periods 2 --gammas 3 \
+        --name engine_workload_5e-7   # the engines from rest at the paper's timestep
     .venv/bin/python bench/engine_workload.py --smoke --out DIR   # tiny, seconds
 """
 
@@ -36,7 +38,7 @@ import tempfile
 import time
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -220,11 +222,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--timesteps", action="store_true",
                         help="instead of the engines: LAMMPS lab at the timestep and at half "
                         "of it (engine_workload_dt.*)")
+    parser.add_argument("--timestep", type=float, help="another timestep (s)")
+    parser.add_argument("--periods", type=float, help="another run length (periods)")
+    parser.add_argument("--gammas", type=float, nargs="+", help="other Γ")
+    parser.add_argument("--name", help="another stem for the results (default "
+                        "engine_workload, or engine_workload_dt with --timesteps)")
     args = parser.parse_args(argv)
     out = output_dir(args)
     size = SMOKE if args.smoke else Sizes()
+    changes = {"timestep": args.timestep, "periods": args.periods,
+               "gammas": tuple(args.gammas) if args.gammas else None,
+               # the same relaxation time (s) at another timestep
+               "relax_steps": round(size.relax_steps * size.timestep / args.timestep)
+               if args.timestep else None}
+    size = replace(size, **{k: v for k, v in changes.items() if v is not None})
     labels = [v[0] for v in (DT_VARIANTS if args.timesteps else VARIANTS)]
-    name = "engine_workload_dt" if args.timesteps else "engine_workload"
+    name = args.name or ("engine_workload_dt" if args.timesteps else "engine_workload")
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         with ProcessPoolExecutor(2) as pool:
