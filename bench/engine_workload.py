@@ -100,7 +100,8 @@ def _variant(label: str) -> tuple[str, str, float]:
 
 def relax(label: str, seed: int, root: Path, size: Sizes) -> Path:
     """Pack and relax the pile of one variant and seed; the restart."""
-    cfg = config(*_variant(label), size)
+    engine, frame, factor = _variant(label)
+    cfg = config(engine, frame, size, factor)
     work = root / _folder(label) / f"seed{seed}"
     work.mkdir(parents=True, exist_ok=True)
     params = relax_params(cfg, "bench", seed)
@@ -127,7 +128,8 @@ def _stat() -> np.ndarray:
 def vibrate(label: str, gamma: float, seed: int, restart: Path, root: Path,
             size: Sizes) -> dict[str, Any]:
     """One whole vibrate point of one variant; its timings."""
-    cfg = config(*_variant(label), size)
+    engine, frame, factor = _variant(label)
+    cfg = config(engine, frame, size, factor)
     work = root / _folder(label) / f"seed{seed}" / f"G{gamma:g}"
     cpu0, stat0, t0 = _cpu_children(), _stat(), time.perf_counter()
     summary = stages.vibrate(vibrate_params(cfg, Point("bench", seed, gamma, 10.0)),
