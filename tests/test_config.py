@@ -239,15 +239,17 @@ def test_a_figure_with_nothing_to_show_is_skipped():
     del raw["figures"]
     cfg = load_config(raw)
     skip = skipped(cfg)
-    assert sorted(skip) == ["fig12_tube_flights", "fig8_correlations"]
+    assert sorted(skip) == ["fig12_tube_flights", "fig15_contact_rate", "fig8_correlations"]
     assert "2 bins" in skip["fig8_correlations"]
+    assert "vibrate.contact_forces is off" in skip["fig15_contact_rate"]
     assert "no narrow-tube system" in skip["fig12_tube_flights"]  # only one system
     files = figure_files("figures", skip)
     assert "figures/fig8_correlations.png" not in files and "figures/fig1_U_t.png" in files
     raw["systems"] = {"wide": {"W": 4.0, "N": 80, "Gamma": [5.0, 6.0], "f": [10.0]}}
     skip = skipped(load_config(raw))
     assert "correlation_max_gamma = 4" in skip["fig8_correlations"]
-    assert set(skipped(load_config(tiny_config()))) == {"fig12_tube_flights"}
+    assert set(skipped(load_config(tiny_config()))) == {"fig12_tube_flights",
+                                                         "fig15_contact_rate"}
 
 
 def test_mpi_ranks_above_the_cores_warn_with_both_numbers():
