@@ -19,9 +19,8 @@ from pathlib import Path
 
 import yaml
 
-from analysis.figure_registry import FIGURES
 from tests.conftest import ROOT
-from tests.test_workflow import WAVE_FIGURES
+from tests.test_workflow import assert_figures_drawn
 
 CONFIG = {
     "accuracy": 0.02,  # dt = 2e-6 s
@@ -144,10 +143,5 @@ def test_ctrl_c_then_plain_rerun_continues(tmp_path):
     # (but the tube's, which a config of one system skips, and the contact rate's, which a
     # run without vibrate.contact_forces skips; and the wave figures say that 4-period runs
     # leave no wave state)
-    for stem in FIGURES:
-        if stem in ("fig12_tube_flights", "fig15_contact_rate"):
-            assert not (work / "figures" / f"{stem}.png").exists()
-            continue
-        least = 4_000 if stem in WAVE_FIGURES else 10_000
-        assert (work / "figures" / f"{stem}.png").stat().st_size > least, stem
+    assert assert_figures_drawn(work) == {"fig12_tube_flights", "fig15_contact_rate"}
     assert not _incomplete(work)

@@ -21,6 +21,22 @@ from tests.conftest import ROOT
 WAVE_FIGURES = {"fig9_wave_amplitude", "fig10_dispersion", "fig11_wave_states"}
 
 
+def assert_figures_drawn(work, exts=("png",)) -> set[str]:
+    """Every figure of the registry is in ``work/figures`` with each of ``exts`` (the wave
+    figures of runs too short for a wave state say so, and no more), except those the
+    run's config.yaml skips, which are absent; the skipped stems."""
+    skip = skipped(load_config(work / "config.yaml"))
+    for stem in FIGURES:
+        for ext in exts:
+            path = work / "figures" / f"{stem}.{ext}"
+            if stem in skip:
+                assert not path.exists(), stem
+            else:
+                least = 4_000 if stem in WAVE_FIGURES else 10_000
+                assert path.stat().st_size > least, stem
+    return set(skip)
+
+
 def snakemake(workdir, *args, check=True):
     cmd = [sys.executable, "-m", "snakemake", "-s", str(ROOT / "Snakefile"),
            "--directory", str(workdir), "--configfile", str(workdir / "config.yaml"),
@@ -64,13 +80,8 @@ def test_quick_profile_on_liggghts(quick_liggghts, quick_run):
     LAMMPS's statistically (chaotic runs from differently relaxed piles)."""
     lig = pd.read_csv(quick_liggghts / "results" / "aggregate.csv").set_index(["system", "Gamma"])
     lam = pd.read_csv(quick_run / "results" / "aggregate.csv").set_index(["system", "Gamma"])
-    skip = skipped(load_config(quick_liggghts / "config.yaml"))
-    for stem in FIGURES:
-        if stem in skip:  # fig15: the quick profile records no contact forces
-            assert not (quick_liggghts / "figures" / f"{stem}.png").exists(), stem
-            continue
-        least = 4_000 if stem in WAVE_FIGURES else 10_000
-        assert (quick_liggghts / "figures" / f"{stem}.png").stat().st_size > least
+    # fig15: the quick profile records no contact forces
+    assert assert_figures_drawn(quick_liggghts) == {"fig15_contact_rate"}
     summary = (quick_liggghts / "results" / "main" / "seed1" / "G3_f10" / "summary.json")
     assert "LIGGGHTS" in summary.read_text()
     g2_lig, g2_lam = lig.loc[("main", 2.0)], lam.loc[("main", 2.0)]
@@ -90,16 +101,7 @@ def test_quick_profile_end_to_end(quick_run):
     for name in ("vibrate.lmp", "params.json", "log.lammps", "series.txt",
                  "dump.lammpstrj.gz", "summary.json", "observables.json", "U_p.csv"):
         assert (run / name).stat().st_size > 0, name
-    skip = skipped(load_config(quick_run / "config.yaml"))
-    assert set(skip) == {"fig15_contact_rate"}
-    for stem in FIGURES:
-        if stem in skip:
-            assert not (quick_run / "figures" / f"{stem}.png").exists(), stem
-            continue
-        # the quick runs are too short for a wave state: those figures say so, and no more
-        least = 4_000 if stem in WAVE_FIGURES else 10_000
-        for ext in ("png", "pdf"):
-            assert (quick_run / "figures" / f"{stem}.{ext}").stat().st_size > least, stem
+    assert assert_figures_drawn(quick_run, ("png", "pdf")) == {"fig15_contact_rate"}
     corr = pd.read_csv(quick_run / "results" / "correlations.csv")
     assert len(pd.read_csv(quick_run / "results" / "ensemble.csv")) == 3
     assert set(corr["system"]) == {"main"}  # the tube's 2–3 bins give no fields
