@@ -18,7 +18,14 @@ import pandas as pd  # noqa: E402
 from analysis import flight as fl  # noqa: E402
 from analysis import waves  # noqa: E402
 from analysis.onset import amplitude_sigma  # noqa: E402
-from analysis.sweep import BANDS, amplitude_blocks, band_runs, dispersion, onsets  # noqa: E402
+from analysis.sweep import (  # noqa: E402
+    BANDS,
+    amplitude_blocks,
+    band_runs,
+    dispersion,
+    ensemble,
+    onsets,
+)
 from analysis.wave_figures import draw_spectrum, spacetime  # noqa: E402
 from granwave import formats, physics  # noqa: E402
 from granwave.runs import table_run_dir  # noqa: E402
@@ -68,11 +75,14 @@ def above_floor(rows: pd.DataFrame, band: str | pd.Series, col: str | None = Non
     return out
 
 
-def _mark(ax: plt.Axes, x: pd.Series, y: pd.Series, state: str, **kw: Any) -> None:
-    """Open markers of ``state`` (a line marker such as ``x`` drawn in its colour)."""
+def _mark(ax: plt.Axes, x: pd.Series, y: pd.Series, state: str, legend: bool = True,
+          **kw: Any) -> None:
+    """Open markers of ``state`` (a line marker such as ``x`` drawn in its colour), in the
+    legend unless ``legend`` is False."""
     marker, colour = STATE_MARKERS[state]
     paint = {"c": colour} if marker in "x+|_" else {"facecolors": "none", "edgecolors": colour}
-    ax.scatter(x, y, marker=marker, label=STATE_LABELS.get(state, state), **paint, **kw)
+    label = STATE_LABELS.get(state, state) if legend else "_nolegend_"
+    ax.scatter(x, y, marker=marker, label=label, **paint, **kw)
 
 
 def _system(table: pd.DataFrame, name: str) -> pd.DataFrame:
@@ -310,16 +320,24 @@ CONTACT_PANELS = (("z", "contacts per disk z"),
                   ("rate_per_T", "relative decay rate z k (per T)"))
 
 
-def _seed_mean(rows: pd.DataFrame, col: str, err: str | None = None) -> pd.DataFrame:
-    """Per Γ the seed mean of ``col`` and its error: the standard error over seeds where
-    there are several, else the run's own error column ``err`` (default ``<col>_err``;
-    NaN if it has none)."""
+def _seed_mean(spread: pd.DataFrame, rows: pd.DataFrame, col: str,
+               err: str | None = None) -> pd.DataFrame:
+    """Per Γ the seed mean of ``col`` and its error, from ``spread`` (:func:`ensemble` of
+    ``rows``, indexed by Γ): the standard error over seeds where there are several, else
+    the run's own error column ``err`` (default ``<col>_err``; NaN if it has none)."""
     err = err or f"{col}_err"
-    g = rows.groupby("Gamma")[col]
-    out = pd.DataFrame({"mean": g.mean(), "n": g.count()})
-    own = rows.groupby("Gamma")[err].mean() if err in rows else np.nan
-    out["err"] = np.where(out["n"] > 1, g.std(ddof=1) / np.sqrt(out["n"]), own)
-    return out.reset_index()
+    own = (spread.index.map(rows.groupby("Gamma")[err].mean()) if err in rows
+           else np.nan)
+    return pd.DataFrame({"Gamma": spread.index, "mean": spread[f"{col}_mean"].to_numpy(),
+                         "err": np.where(spread[f"{col}_count"] > 1, spread[f"{col}_sem"],
+                                         own)})
+
+
+def _mark_states(ax: plt.Axes, m: pd.DataFrame, state: pd.Series, legend: bool) -> None:
+    """The points of :func:`_seed_mean`'s ``m``, marker by each Γ's wave ``state``."""
+    for s in state.unique():
+        sel = m["Gamma"].map(state) == s
+        _mark(ax, m.loc[sel, "Gamma"], m.loc[sel, "mean"], s, legend, s=22, zorder=3)
 
 
 def fig_contact_rate(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
@@ -331,13 +349,12 @@ def fig_contact_rate(results: Path, opts: dict[str, Any], table: pd.DataFrame) -
     seed the run's block jackknife."""
     rows = _system(table, opts["system"])
     rows = rows[(rows["branch"] == "independent") & (rows["f"] == rows["f"].min())]
+    spread = ensemble(rows).set_index("Gamma")
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
     state = shown_state(rows).groupby(rows["Gamma"]).agg(lambda s: s.mode().iloc[0])
-    tau = _seed_mean(rows, "tau_decay_over_T", "tau_decay_err_over_T")
+    tau = _seed_mean(spread, rows, "tau_decay_over_T", "tau_decay_err_over_T")
     axes[0, 0].errorbar(tau["Gamma"], tau["mean"], tau["err"], color="0.3", lw=0.8, capsize=2)
-    for s in state.unique():
-        sel = tau["Gamma"].map(state) == s
-        _mark(axes[0, 0], tau.loc[sel, "Gamma"], tau.loc[sel, "mean"], s, s=22, zorder=3)
+    _mark_states(axes[0, 0], tau, state, legend=True)
     axes[0, 0].set_ylabel("τ_decay / T")
     axes[0, 0].legend(frameon=False, fontsize=7, title="wave state", title_fontsize=7,
                       loc="upper left")
@@ -346,15 +363,11 @@ def fig_contact_rate(results: Path, opts: dict[str, Any], table: pd.DataFrame) -
             col = f"contact_{window}_{stem}"
             if col not in rows or not np.isfinite(rows[col]).any():
                 continue
-            m = _seed_mean(rows, col)
+            m = _seed_mean(spread, rows, col)
             ax.errorbar(m["Gamma"], m["mean"], m["err"], ls=style, color="0.3", lw=0.8,
                         capsize=2, label=f"over the {window}s")
             if window == "decay":
-                for s in state.unique():
-                    sel = m["Gamma"].map(state) == s
-                    ax.scatter(m.loc[sel, "Gamma"], m.loc[sel, "mean"], s=22, zorder=3,
-                               marker=STATE_MARKERS[s][0], facecolors="none",
-                               edgecolors=STATE_MARKERS[s][1])
+                _mark_states(ax, m, state, legend=False)
         ax.set_ylabel(label)
         ax.legend(frameon=False, fontsize=7)
     if not any(c.startswith("contact_decay_") for c in rows):
