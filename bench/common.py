@@ -48,21 +48,23 @@ def scene_config(system: dict[str, Any], **top: Any) -> dict[str, Any]:
     return load_config(raw)
 
 
-def relaxed_pile(cfg: dict[str, Any], workdir: Path) -> Path:
-    """Pack and relax the ``bench`` system (reused if already there); the restart path."""
+def relaxed_pile(cfg: dict[str, Any], workdir: Path, seed: int = 1) -> Path:
+    """Pack and relax the ``bench`` system's pile of ``seed`` (reused if already there);
+    the restart path."""
     restart = workdir / RELAX_DIR / RELAX_RESTART
     if not restart.exists():
         workdir.mkdir(parents=True, exist_ok=True)
-        params = relax_params(cfg, "bench", 1)
+        params = relax_params(cfg, "bench", seed)
         stages.pack(params, workdir / PACK_DATA, workdir / PACK_META)
         stages.relax(params, workdir / PACK_DATA, workdir / RELAX_DIR)
     return restart
 
 
 def vibrate_point(cfg: dict[str, Any], restart: Path, gamma: float, f: float,
-                  workdir: Path) -> dict[str, Any]:
-    """Vibrate the relaxed ``bench`` pile at (Γ, f); the run summary."""
-    return stages.vibrate(vibrate_params(cfg, Point("bench", 1, gamma, f)), restart, workdir)
+                  workdir: Path, seed: int = 1) -> dict[str, Any]:
+    """Vibrate the relaxed ``bench`` pile of ``seed`` at (Γ, f); the run summary."""
+    return stages.vibrate(vibrate_params(cfg, Point("bench", seed, gamma, f)), restart,
+                          workdir)
 
 
 def made_with(path: Path, params: dict[str, Any]) -> bool:

@@ -47,10 +47,14 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.common import bench_parser, output_dir, scene_config, write_results  # noqa: E402
-from decks import stages  # noqa: E402
-from granwave.formats import PACK_DATA, PACK_META, RELAX_DIR, RELAX_RESTART  # noqa: E402
-from granwave.plan import Point, relax_params, vibrate_params  # noqa: E402
+from bench.common import (  # noqa: E402
+    bench_parser,
+    output_dir,
+    relaxed_pile,
+    scene_config,
+    vibrate_point,
+    write_results,
+)
 
 #: (label, engine, frame, timestep factor): the engine comparison.
 VARIANTS: tuple[tuple[str, str, str, float], ...] = (
@@ -101,13 +105,8 @@ def _variant(label: str) -> tuple[str, str, float]:
 def relax(label: str, seed: int, root: Path, size: Sizes) -> Path:
     """Pack and relax the pile of one variant and seed; the restart."""
     engine, frame, factor = _variant(label)
-    cfg = config(engine, frame, size, factor)
-    work = root / _folder(label) / f"seed{seed}"
-    work.mkdir(parents=True, exist_ok=True)
-    params = relax_params(cfg, "bench", seed)
-    stages.pack(params, work / PACK_DATA, work / PACK_META)
-    stages.relax(params, work / PACK_DATA, work / RELAX_DIR)
-    return work / RELAX_DIR / RELAX_RESTART
+    return relaxed_pile(config(engine, frame, size, factor), root / _folder(label) /
+                        f"seed{seed}", seed)
 
 
 def _folder(label: str) -> str:
@@ -132,8 +131,7 @@ def vibrate(label: str, gamma: float, seed: int, restart: Path, root: Path,
     cfg = config(engine, frame, size, factor)
     work = root / _folder(label) / f"seed{seed}" / f"G{gamma:g}"
     cpu0, stat0, t0 = _cpu_children(), _stat(), time.perf_counter()
-    summary = stages.vibrate(vibrate_params(cfg, Point("bench", seed, gamma, 10.0)),
-                             restart, work)
+    summary = vibrate_point(cfg, restart, gamma, 10.0, work, seed)
     wall = time.perf_counter() - t0
     jiffies = _stat() - stat0
     loop = summary["steps"] / summary["steps_per_s"]
