@@ -55,11 +55,16 @@ def read_runs(results: Path) -> pd.DataFrame:
     return table
 
 
+def _same_point(runs: pd.DataFrame, key: tuple[str, float]) -> pd.DataFrame:
+    """The runs of ``runs`` at the (system, Γ) ``key`` of the other profile."""
+    return runs[(runs["system"] == key[0]) & np.isclose(runs["Gamma"], key[1])]
+
+
 def compare(fine: pd.DataFrame, coarse: pd.DataFrame) -> pd.DataFrame:
     """The bias, spreads and rms errors per (system, Γ, observable)."""
     rows = []
     for key, f in fine.groupby(KEYS):
-        c = coarse[(coarse["system"] == key[0]) & np.isclose(coarse["Gamma"], key[1])]
+        c = _same_point(coarse, key)
         for name in OBSERVABLES:
             xf, xc = f[name].dropna().to_numpy(float), c[name].dropna().to_numpy(float)
             if len(xf) < 1 or len(xc) < 2:
@@ -114,7 +119,7 @@ def states(fine: pd.DataFrame, coarse: pd.DataFrame) -> pd.DataFrame:
     """Per (system, Γ) the categorical outcomes of every seed at both timesteps."""
     rows = []
     for key, f in fine.groupby(KEYS):
-        c = coarse[(coarse["system"] == key[0]) & np.isclose(coarse["Gamma"], key[1])]
+        c = _same_point(coarse, key)
         row = {"system": key[0], "Gamma": key[1]}
         for name in CATEGORICAL:
             if name not in f or name not in c:
