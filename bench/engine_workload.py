@@ -165,10 +165,9 @@ def _row(label: str, gamma: float | str, g: pd.DataFrame, ref: pd.DataFrame) -> 
 
 
 def summarise(runs: pd.DataFrame) -> pd.DataFrame:
-    """Per variant and Γ, and per variant over all ('all'): the loop time (total, mean and
-    spread over seeds), the steps per second and the ratios to the reference on the same
-    (Γ, seed): of the totals, and the per-run range."""
-    runs = paired(runs)
+    """Per variant and Γ, and per variant over all ('all'), of the :func:`paired` runs: the
+    loop time (total, mean and spread over seeds), the steps per second and the ratios to
+    the reference on the same (Γ, seed): of the totals, and the per-run range."""
     ref = runs[runs["variant"] == REFERENCE]
     rows = []
     for label in runs["variant"].unique():
@@ -251,9 +250,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                         jobs.append(pool.submit(vibrate, lab, gamma, seed, piles[lab, seed],
                                                 root, size))
                     k += 1
-            runs = pd.DataFrame([j.result() for j in jobs])
+            runs = paired(pd.DataFrame([j.result() for j in jobs]))
     table = summarise(runs)
-    runs = paired(runs)
     write_results(name, table, report(runs, table, size),
                   extra={"runs": runs.to_dict("records"), "sizes": size.__dict__}, out=out)
     runs.to_csv(out / f"{name}_runs.csv", index=False)
