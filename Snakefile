@@ -125,6 +125,7 @@ rule all:
         "results/ensemble.csv",
         "results/onset.csv",
         "results/dispersion.csv",
+        "results/tau_steps.csv",
         FIGURES,
 
 
@@ -205,6 +206,7 @@ rule aggregate:
         ensemble=report("results/ensemble.csv", category="Tables"),
         onset=report("results/onset.csv", category="Tables"),
         dispersion=report("results/dispersion.csv", category="Tables"),
+        steps=report("results/tau_steps.csv", category="Tables"),
     log:
         "results/aggregate.log",
     run:

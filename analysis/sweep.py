@@ -33,6 +33,7 @@ import pandas as pd
 
 from analysis.fields import FIELD_NAMES
 from analysis.onset import amplitude_sigma, fit_onset
+from analysis.tau_steps import tau_steps
 from analysis.waves import BLOCK_PERIODS
 from granwave.formats import read_json
 
@@ -304,12 +305,14 @@ def ensemble(table: pd.DataFrame) -> pd.DataFrame:
 
 def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
               ensemble_csv: Path, onset_csv: Path | None = None,
-              dispersion_csv: Path | None = None) -> pd.DataFrame:
+              dispersion_csv: Path | None = None,
+              steps_csv: Path | None = None) -> pd.DataFrame:
     """One row per run (``out_csv``, with the r sensitivity columns ``r_<field>_a1`` …),
     the Γ × field correlation table (``corr_csv``, with :data:`CORRELATION_TIMING` beside
     it), the mean and spread over seeds
     (``ensemble_csv``), and the wave onsets (:func:`onsets`) and dispersion
-    (:func:`dispersion`).
+    (:func:`dispersion`), and the seed-by-seed steps of τ between neighbouring Γ
+    (:func:`analysis.tau_steps.tau_steps`).
 
     Parameters
     ----------
@@ -317,8 +320,8 @@ def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
         The runs' observables.json (:func:`analysis.pipeline.analyse_run`).
     out_csv, corr_csv, ensemble_csv : pathlib.Path
         Where the three tables go.
-    onset_csv, dispersion_csv : pathlib.Path, optional
-        Where the onset and dispersion tables go; not written if omitted.
+    onset_csv, dispersion_csv, steps_csv : pathlib.Path, optional
+        Where the onset, dispersion and τ-step tables go; not written if omitted.
 
     Returns
     -------
@@ -339,4 +342,6 @@ def aggregate(obs_files: list[Path], out_csv: Path, corr_csv: Path,
         onsets(table).to_csv(onset_csv, index=False)
     if dispersion_csv is not None:
         dispersion(table, float(table["gravity"].iloc[0])).to_csv(dispersion_csv, index=False)
+    if steps_csv is not None:
+        tau_steps(table).to_csv(steps_csv, index=False)
     return table

@@ -28,7 +28,8 @@ from granwave.config import layered_config, load_config  # noqa: E402
 from granwave.plan import points  # noqa: E402
 from granwave.runs import run_dir  # noqa: E402
 
-TABLES = ("aggregate.csv", "correlations.csv", "ensemble.csv", "onset.csv", "dispersion.csv")
+TABLES = ("aggregate.csv", "correlations.csv", "ensemble.csv", "onset.csv", "dispersion.csv",
+          "tau_steps.csv")
 
 
 def reanalyse(before: Path, after: Path) -> int:
@@ -48,6 +49,9 @@ def reanalyse(before: Path, after: Path) -> int:
                 differ.append(str(out / name))
     aggregate(observables, *[after / t for t in TABLES])
     for t in TABLES:
+        if not (before / t).exists():  # a profile run before the table existed
+            print(f"{t}: new (not in {before})")
+            continue
         same_table = filecmp.cmp(before / t, after / t, shallow=False)
         print(f"{t}: {'identical' if same_table else 'DIFFERENT'}")
     print(f"{len(observables)} runs: {same} per-run files identical, {len(differ)} not: "
