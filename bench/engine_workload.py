@@ -55,6 +55,7 @@ from bench.common import (  # noqa: E402
     vibrate_point,
     write_results,
 )
+from decks.engine import cpu_jiffies, steal_share  # noqa: E402
 
 #: (label, engine, frame, timestep factor): the engine comparison.
 VARIANTS: tuple[tuple[str, str, str, float], ...] = (
@@ -118,27 +119,21 @@ def _cpu_children() -> float:
     return use.ru_utime + use.ru_stime
 
 
-def _stat() -> np.ndarray:
-    """The machine's CPU jiffies (user … steal) from /proc/stat."""
-    with open("/proc/stat") as fh:
-        return np.array(fh.readline().split()[1:9], dtype=float)
-
-
 def vibrate(label: str, gamma: float, seed: int, restart: Path, root: Path,
             size: Sizes) -> dict[str, Any]:
     """One whole vibrate point of one variant; its timings."""
     engine, frame, factor = _variant(label)
     cfg = config(engine, frame, size, factor)
     work = root / _folder(label) / f"seed{seed}" / f"G{gamma:g}"
-    cpu0, stat0, t0 = _cpu_children(), _stat(), time.perf_counter()
+    cpu0, stat0, t0 = _cpu_children(), cpu_jiffies(), time.perf_counter()
     summary = vibrate_point(cfg, restart, gamma, 10.0, work, seed)
     wall = time.perf_counter() - t0
-    jiffies = _stat() - stat0
+    stolen = steal_share(stat0, cpu_jiffies())
     loop = summary["steps"] / summary["steps_per_s"]
     return {"variant": label, "Gamma": gamma, "seed": seed, "steps": summary["steps"],
             "loop_s": loop, "wall_s": wall, "cpu_s": _cpu_children() - cpu0,
             "steps_per_s": summary["steps_per_s"],
-            "steal_share": float(jiffies[7] / jiffies.sum()) if jiffies.sum() else 0.0}
+            "steal_share": stolen if stolen is not None else 0.0}
 
 
 def paired(runs: pd.DataFrame) -> pd.DataFrame:

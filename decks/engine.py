@@ -37,15 +37,36 @@ def signal_name(number: int) -> str:
         return f"signal {number}"
 
 
+def cpu_jiffies() -> list[int] | None:
+    """The machine's CPU time so far, in jiffies: user, nice, system, idle, iowait, irq,
+    softirq, steal (/proc/stat's ``cpu`` line); None where there is no /proc/stat."""
+    try:
+        with open("/proc/stat") as fh:
+            return [int(v) for v in fh.readline().split()[1:9]]
+    except (OSError, ValueError):
+        return None
+
+
+def steal_share(before: list[int] | None, after: list[int] | None) -> float | None:
+    """The share of the machine's CPU time the host took (steal) between two
+    :func:`cpu_jiffies` readings; None where either is missing or no time passed. A wall
+    time measured on a virtual machine means little without it."""
+    if before is None or after is None:
+        return None
+    spent = [b - a for a, b in zip(before, after, strict=True)]
+    return spent[7] / sum(spent) if sum(spent) > 0 else None
+
+
 @dataclass(frozen=True)
 class EngineRun:
-    """What one finished engine run reports."""
+    """What one finished engine run reports (``steal_share``: see :func:`steal_share`)."""
 
     version: str
     wall_s: float
     steps: int
     atoms: int
     loop_s: float
+    steal_share: float | None = None
 
     @property
     def steps_per_s(self) -> float:
@@ -199,7 +220,7 @@ def run_engine(
         path.with_name(path.name + ".incomplete").unlink(missing_ok=True)
     cmd = [*engine_command(engine, ranks), "-in", deck.name, "-log", str(log), "-screen", "none",
            *engines.engine(engine).extra_args]
-    start = time.perf_counter()
+    start, jiffies = time.perf_counter(), cpu_jiffies()
     def interrupted(how: str) -> EngineInterrupted:
         if not resumable:
             mark_incomplete(products)
@@ -215,7 +236,7 @@ def run_engine(
             _wait(proc)
     except KeyboardInterrupt:  # _wait has already stopped the engine
         raise interrupted("Ctrl-C") from None
-    wall = time.perf_counter() - start
+    wall, stolen = time.perf_counter() - start, steal_share(jiffies, cpu_jiffies())
     under_mpirun = Path(cmd[0]).name == "mpirun"
     if number := stopping_signal(proc.returncode, stdout if under_mpirun else None):
         raise interrupted(f"stopped by {signal_name(number)}")
@@ -239,4 +260,4 @@ def run_engine(
     if missing:
         raise EngineError(f"{engine} run of {deck} wrote no {missing}\n  engine log: {log}")
     loop_s = sum(t for t, _, _ in loops)
-    return EngineRun(version, wall, sum(s for _, s, _ in loops), loops[-1][2], loop_s)
+    return EngineRun(version, wall, sum(s for _, s, _ in loops), loops[-1][2], loop_s, stolen)

@@ -98,7 +98,8 @@ def relax(params: dict[str, Any], data_file: Path, workdir: Path) -> dict[str, A
         mark_incomplete([restart])
         raise EngineError(unsettled_message(state, params) + f"\n  engine log: {log}")
     summary = {"params": params, "engine": run.version, "wall_s": run.wall_s,
-               "steps_per_s": run.steps_per_s, "atoms": run.atoms, "settled": state}
+               "steps_per_s": run.steps_per_s, "steal_share": run.steal_share,
+               "atoms": run.atoms, "settled": state}
     write_json(workdir / RELAX_SUMMARY, summary)
     return summary
 
@@ -269,6 +270,7 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
             "engine": run.version, "atoms": run.atoms, "steps": run.steps,
             "resumed_from_step": resume[0] if resume else None,
             "steps_per_s": run.steps_per_s, "engine_wall_s": run.wall_s,
+            "steal_share": run.steal_share,  # of the machine, over the engine run
             "wall_s": time.perf_counter() - start,
             "series_rows": int(len(series)),
             "max_plate_overlap": float(series[:, SERIES_COLUMNS.index("plate_overlap")].max()),

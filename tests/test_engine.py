@@ -10,7 +10,7 @@ import pytest
 
 from analysis.readers import read_series
 from decks import stages
-from decks.engine import EngineError
+from decks.engine import EngineError, cpu_jiffies, steal_share
 from granwave import physics
 from granwave.config import load_config
 from granwave.plan import Point, relax_params, vibrate_params
@@ -45,6 +45,8 @@ def test_vibrated_run_outputs(vibrated):
     params = json.loads((vibrated / "params.json").read_text())
     assert summary["complete"] and summary["atoms"] == 40
     assert summary["engine"].startswith("LAMMPS (22 Jul 2025")
+    # the host's share of the CPU over the engine run, beside its wall time (Linux)
+    assert 0.0 <= summary["steal_share"] < 1.0
     s = read_series(vibrated / "series.txt")
     assert s["t"][0] == 0.0
     assert s["t"][-1] == pytest.approx(0.1)
@@ -139,3 +141,12 @@ def test_paths_with_spaces(tmp_path, engine):
     stages.vibrate(vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0)),
                    d / "relax" / "relax.restart", run)
     assert json.loads((run / "summary.json").read_text())["complete"]
+
+
+def test_steal_share_from_two_readings():
+    before = [100, 0, 20, 500, 0, 0, 0, 30]
+    after = [160, 0, 30, 600, 0, 0, 0, 70]   # 40 of 210 jiffies stolen
+    assert steal_share(before, after) == pytest.approx(40 / 210)
+    assert steal_share(None, after) is None and steal_share(before, before) is None
+    now = cpu_jiffies()
+    assert now is not None and len(now) == 8   # the test machines run Linux
