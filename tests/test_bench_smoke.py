@@ -45,6 +45,7 @@ from bench import (
     landings,
     model_variants,
     multistability,
+    profile_time,
     reanalyse_profile,
     savings,
     scaling,
@@ -71,7 +72,7 @@ RUN_ALL = ("engine", "analysis_speed", "savings", "bifurcation", "timestep", "cr
 #: Steps that run LIGGGHTS.
 ON_LIGGGHTS = ("engine", "cross_engine")
 #: Scripts tested through main(argv) on the tiny profile, not through run_all.
-ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile")
+ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile", "profile_time")
 #: Scripts that read a finished profile and whose --smoke plants their own input: tested
 #: through main(argv).
 PLANTED = ("multistability", "waves_validation", "landings", "dt_vs_seeds")
@@ -409,6 +410,32 @@ def test_reanalyse_profile_smoke(profile, tmp_path, capsys):
     assert reanalyse_profile.main([str(profile / "results"), str(tmp_path / "again")]) == 0
     printed = capsys.readouterr().out
     assert printed.count(": identical") == len(reanalyse_profile.TABLES), printed
+
+
+def test_profile_time_smoke(profile, tmp_path):
+    """It counts every engine run of the profile, sums their engine time from the run
+    records, and reads the wall time and fan-out from a Snakemake log."""
+    log = tmp_path / "run.snakemake.log"
+    log.write_text("Building DAG of jobs...\n[Mon Dec 21 23:03:05 2026]\nrule pack:\n"
+                   "[Mon Dec 21 23:13:05 2026]\nFinished job 0.\n")
+    argv = ["--smoke", "--out", str(tmp_path), "--log", str(log), str(profile / "results")]
+    assert profile_time.main(argv) == 0
+    t = read_table(tmp_path, "profile_time", {"stage", "system", "runs", "engine_s",
+                                             "steal_share", "runs_without_steal"})
+    cfg = load_config(PROFILE)
+    total = t[t["stage"] == "all"].iloc[0]
+    piles = {(pt.system, pt.seed) for pt in points(cfg)}
+    assert total["runs"] == len(points(cfg)) + len(piles)
+    results = profile / "results"
+    vibrated = [formats.read_json(p)["engine_wall_s"]
+                for p in results.glob("*/seed*/*/summary.json")]
+    relaxed = [formats.read_json(p)["wall_s"] for p in results.glob("*/seed*/relax/relax.json")]
+    assert len(vibrated) == len(points(cfg)) and len(relaxed) == len(piles)
+    assert total["engine_s"] == pytest.approx(sum(vibrated) + sum(relaxed))
+    assert total["runs_without_steal"] == 0 and 0 <= total["steal_share"] < 1
+    extra = json.loads((tmp_path / "profile_time.json").read_text())
+    assert extra["wall_s"] == 600
+    assert extra["fan_out"] == pytest.approx(total["engine_s"] / (2 * 600))
 
 
 # ---------------------------------------------------------------- on planted input
