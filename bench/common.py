@@ -7,10 +7,12 @@ from __future__ import annotations
 import argparse
 import json
 import platform
+import re
 import subprocess
 import sys
 import tempfile
 import time
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -136,3 +138,29 @@ def runs_dir(out: Path, name: str) -> Path:
     measured results, ``<out>/out/<name>`` beside any other results folder (a smoke run's
     runs stay in its own folder)."""
     return OUT / name if Path(out).resolve() == RESULTS.resolve() else Path(out) / "out" / name
+
+
+#: Snakemake stamps each job in its log as ``[Mon Dec 21 23:03:05 2026]``.
+STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$")
+
+
+def parse_log(text: str) -> pd.DataFrame:
+    """Per Snakemake job: rule, start (scheduled/submitted) and finish time, SLURM id."""
+    jobs: dict[int, dict] = {}
+    ts = rule = None
+    for line in text.splitlines():
+        s = line.strip()
+        if m := STAMP.match(s):
+            ts = datetime.strptime(m.group(1), "%a %b %d %H:%M:%S %Y")
+        elif m := re.match(r"^(local)?rule (\w+):$", s):
+            rule = m.group(2)
+        elif (m := re.match(r"^jobid: (\d+)$", s)) and rule:
+            jobs.setdefault(int(m.group(1)), {"jobid": int(m.group(1)), "rule": rule,
+                                              "start": ts})
+            rule = None
+        elif m := re.match(r"^Finished jobid: (\d+)", s):
+            jobs.setdefault(int(m.group(1)), {"jobid": int(m.group(1))})["end"] = ts
+        elif m := re.match(r"^Job (\d+) has been submitted with SLURM jobid (\d+)", s):
+            jobs[int(m.group(1))]["slurm_jobid"] = m.group(2)
+    df = pd.DataFrame(jobs.values())
+    return df[df["rule"] != "all"].reset_index(drop=True)

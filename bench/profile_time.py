@@ -2,11 +2,14 @@
 share of the CPU, and the wall time and fan-out from Snakemake's log.
 
 Reads every relax.json and summary.json under RESULTS (the run records the stages write
-last; a run without one is not counted) and, with ``--log``, the Snakemake log of the run
-(its first and last time stamps give the wall time). The fan-out is the engine time over
-cores × wall time: what share of the cores the engines kept busy. The steal share of a
+last; a run without one is not counted) and, with ``--log``, the Snakemake log of one run
+of the workflow: its jobs' first start and last finish give the wall time, and only the
+engine runs that log's jobs wrote are counted (a resumed or partly rerun profile has
+others under RESULTS). The fan-out is the engine's core time (wall time × MPI ranks) over
+cores × wall time: the share of the cores the engines kept busy. The steal share of a
 group is its runs' shares weighted by their engine time (runs from before steal_share
-was recorded are left out of it, and counted).
+was recorded are left out of it, and counted). A run resumed from a checkpoint records
+only its last engine invocation, so its engine time is a part; such runs are counted.
 
     .venv/bin/python bench/profile_time.py RESULTS [--log .snakemake/log/X.snakemake.log]
         [--cores 2] [--name profile_time] [--out DIR]
@@ -18,7 +21,6 @@ from __future__ import annotations
 
 import re
 import sys
-import time
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -27,32 +29,46 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.common import bench_parser, output_dir, write_results  # noqa: E402
-from granwave.formats import RELAX_DIR, RELAX_SUMMARY, SUMMARY, read_json  # noqa: E402
+from bench.common import bench_parser, output_dir, parse_log, write_results  # noqa: E402
+from granwave.formats import (  # noqa: E402
+    PARAMS,
+    RELAX_DIR,
+    RELAX_SUMMARY,
+    SUMMARY,
+    read_json,
+)
 
-#: Snakemake's log stamps each job as ``[Mon Dec 21 23:03:05 2026]``.
-_STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$", re.M)
+_COLUMNS = ["stage", "system", "seed", "point", "path", "engine_s", "ranks", "steps_per_s",
+            "steal_share", "resumed"]
+
+
+def _record(stage: str, path: Path, rec: dict, params: dict) -> dict:
+    return {"stage": stage, "system": path.parents[2].name, "seed": path.parents[1].name,
+            "point": path.parent.name, "path": path,
+            "engine_s": rec["wall_s" if stage == "relax" else "engine_wall_s"],
+            "ranks": int(params["engine"]["mpi_ranks"]), "steps_per_s": rec["steps_per_s"],
+            "steal_share": rec.get("steal_share"),
+            "resumed": rec.get("resumed_from_step") is not None}
 
 
 def run_records(results: Path) -> pd.DataFrame:
-    """One row per finished engine run under ``results``: stage, system, seed, point,
-    engine_s (s), steps, steps_per_s, steal_share (NaN where not recorded)."""
+    """One row per finished engine run under ``results``: stage, system, seed, point, the
+    record's path, engine_s (s), MPI ranks, steps_per_s, steal_share (NaN where not
+    recorded) and whether it was resumed from a checkpoint."""
     rows = []
     for path in sorted(results.glob(f"*/seed*/{RELAX_DIR}/{RELAX_SUMMARY}")):
         rec = read_json(path)
-        rows.append({"stage": "relax", "system": path.parents[2].name,
-                     "seed": path.parents[1].name, "point": RELAX_DIR,
-                     "engine_s": rec["wall_s"], "steps_per_s": rec["steps_per_s"],
-                     "steal_share": rec.get("steal_share")})
+        rows.append(_record("relax", path, rec, rec["params"]))
     for path in sorted(results.glob(f"*/seed*/*/{SUMMARY}")):
-        rec = read_json(path)
-        rows.append({"stage": "vibrate", "system": path.parents[2].name,
-                     "seed": path.parents[1].name, "point": path.parent.name,
-                     "engine_s": rec["engine_wall_s"], "steps_per_s": rec["steps_per_s"],
-                     "steal_share": rec.get("steal_share")})
-    table = pd.DataFrame(rows, columns=["stage", "system", "seed", "point", "engine_s",
-                                        "steps_per_s", "steal_share"])
-    return table.astype({"steal_share": float})
+        rows.append(_record("vibrate", path, read_json(path), read_json(path.parent / PARAMS)))
+    return pd.DataFrame(rows, columns=_COLUMNS).astype({"steal_share": float})
+
+
+def logged_outputs(text: str) -> set[str]:
+    """The output files a Snakemake log's jobs were scheduled to write (as the log names
+    them, relative to the workflow's directory)."""
+    return {p.strip() for line in re.findall(r"^\s*output: (.*)$", text, re.M)
+            for p in line.split(",")}
 
 
 def _weighted_steal(g: pd.DataFrame) -> float:
@@ -66,6 +82,7 @@ def cost_table(runs: pd.DataFrame) -> pd.DataFrame:
     the median steps per second, and the steal share weighted by engine time."""
     def row(g: pd.DataFrame, stage: str, system: str) -> dict:
         return {"stage": stage, "system": system, "runs": len(g),
+                "runs_resumed": int(g["resumed"].sum()),
                 "engine_s": g["engine_s"].sum(), "engine_s_median": g["engine_s"].median(),
                 "engine_s_min": g["engine_s"].min(), "engine_s_max": g["engine_s"].max(),
                 "steps_per_s_median": g["steps_per_s"].median(),
@@ -76,22 +93,29 @@ def cost_table(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def log_span(log: Path) -> float:
-    """Seconds from the first to the last time stamp of a Snakemake log."""
-    stamps = [time.mktime(time.strptime(s, "%a %b %d %H:%M:%S %Y"))
-              for s in _STAMP.findall(log.read_text(errors="replace"))]
-    if len(stamps) < 2:
-        raise ValueError(f"{log}: fewer than two Snakemake time stamps; not a run's log")
-    return max(stamps) - min(stamps)
+def log_span(text: str, log: Path) -> float:
+    """Seconds from the first job's start to the last job's finish in a Snakemake log."""
+    jobs = parse_log(text) if "jobid:" in text else pd.DataFrame()
+    if "end" not in jobs or jobs["end"].isna().all():
+        raise SystemExit(f"{log}: no finished Snakemake job in it; not the log of a run")
+    span = (jobs["end"].max() - jobs["start"].min()).total_seconds()
+    if not span > 0:
+        raise SystemExit(f"{log}: its jobs span {span} s; not the log of a run")
+    return span
 
 
 def summarise(results: Path, log: Path | None, cores: int) -> tuple[pd.DataFrame, str, dict]:
     """The cost table, its Markdown summary and the run-level numbers."""
     runs = run_records(results)
+    if log is not None:
+        text = log.read_text(errors="replace")
+        ran = logged_outputs(text)
+        runs = runs[[str(p.relative_to(results.parent)) in ran for p in runs["path"]]]
     if runs.empty:
-        raise SystemExit(f"{results}: no relax.json or summary.json under it; "
-                         "not a finished profile's results/ folder")
-    table = cost_table(runs)
+        raise SystemExit(f"{results}: no relax.json or summary.json under it"
+                         + (f" that a job of {log} wrote" if log is not None else "")
+                         + "; not a finished profile's results/ folder")
+    table = cost_table(runs.drop(columns="path"))
     total = table.iloc[-1]
     extra = {"results": str(results), "cores": cores, "engine_s": float(total["engine_s"]),
              "steal_share": float(total["steal_share"])}
@@ -103,10 +127,11 @@ def summarise(results: Path, log: Path | None, cores: int) -> tuple[pd.DataFrame
              f"{int(total['runs'])} engine runs, {total['engine_s']:.0f} s of engine time, "
              f"{stolen}.", ""]
     if log is not None:
-        span = log_span(log)
-        extra |= {"wall_s": span, "fan_out": total["engine_s"] / (cores * span)}
-        lines += [f"Snakemake's log {log.name}: {span:.0f} s ({span / 60:.1f} min) from its "
-                  f"first to its last time stamp; the engines kept "
+        span = log_span(text, log)
+        core_s = float((runs["engine_s"] * runs["ranks"]).sum())
+        extra |= {"wall_s": span, "fan_out": core_s / (cores * span)}
+        lines += [f"Snakemake's log {log.name}: {span:.0f} s ({span / 60:.1f} min) from its first "
+                  f"job's start to its last job's finish; the engines kept "
                   f"{extra['fan_out']:.0%} of {cores} cores busy over it.", ""]
     lines += [table.to_markdown(index=False, floatfmt=".4g"), ""]
     return table, "\n".join(lines), extra

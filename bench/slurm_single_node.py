@@ -52,14 +52,13 @@ import socket
 import subprocess
 import sys
 import time
-from datetime import datetime
 from pathlib import Path
 
 import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from bench.common import RESULTS, write_results  # noqa: E402
+from bench.common import RESULTS, parse_log, write_results  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = ("slurmctld", "slurmd", "slurm-client", "slurmdbd", "munge", "mariadb-server")
@@ -300,31 +299,6 @@ def snakemake(clone_dir: Path, args: list[str], logfile: Path) -> float:
     if rc:
         raise RuntimeError(f"snakemake failed, see {logfile}")
     return wall
-
-
-STAMP = re.compile(r"^\[(\w{3} \w{3} +\d+ \d\d:\d\d:\d\d \d{4})\]$")
-
-
-def parse_log(text: str) -> pd.DataFrame:
-    """Per Snakemake job: rule, start (scheduled/submitted) and finish time, SLURM id."""
-    jobs: dict[int, dict] = {}
-    ts = rule = None
-    for line in text.splitlines():
-        s = line.strip()
-        if m := STAMP.match(s):
-            ts = datetime.strptime(m.group(1), "%a %b %d %H:%M:%S %Y")
-        elif m := re.match(r"^(local)?rule (\w+):$", s):
-            rule = m.group(2)
-        elif (m := re.match(r"^jobid: (\d+)$", s)) and rule:
-            jobs.setdefault(int(m.group(1)), {"jobid": int(m.group(1)), "rule": rule,
-                                              "start": ts})
-            rule = None
-        elif m := re.match(r"^Finished jobid: (\d+)", s):
-            jobs.setdefault(int(m.group(1)), {"jobid": int(m.group(1))})["end"] = ts
-        elif m := re.match(r"^Job (\d+) has been submitted with SLURM jobid (\d+)", s):
-            jobs[int(m.group(1))]["slurm_jobid"] = m.group(2)
-    df = pd.DataFrame(jobs.values())
-    return df[df["rule"] != "all"].reset_index(drop=True)
 
 
 def wildcards_of(text: str) -> dict[int, str]:

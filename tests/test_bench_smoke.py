@@ -412,30 +412,55 @@ def test_reanalyse_profile_smoke(profile, tmp_path, capsys):
     assert printed.count(": identical") == len(reanalyse_profile.TABLES), printed
 
 
+def _planted_snakemake_log(results: Path, records: list[Path], span_s: int) -> str:
+    """A Snakemake log whose jobs wrote ``records``, the first starting at 23:00:00 and
+    the last finishing ``span_s`` later."""
+    lines = ["Building DAG of jobs..."]
+    for job, record in enumerate(records, 1):
+        rule = "relax" if record.name == formats.RELAX_SUMMARY else "vibrate"
+        lines += ["[Mon Dec 21 23:00:00 2026]", f"localrule {rule}:",
+                  f"    output: {record.parent.relative_to(results.parent)}/x, "
+                  f"{record.relative_to(results.parent)}", f"    jobid: {job}"]
+    lines += [f"[Mon Dec 21 23:{span_s // 60:02d}:{span_s % 60:02d} 2026]",
+              f"Finished jobid: {len(records)} (Rule: vibrate)"]
+    return "\n".join(lines) + "\n"
+
+
 def test_profile_time_smoke(profile, tmp_path):
-    """It counts every engine run of the profile, sums their engine time from the run
-    records, and reads the wall time and fan-out from a Snakemake log."""
+    """It counts the engine runs the log's jobs wrote, sums their engine time from the run
+    records, and reads the wall time and fan-out from the log's job times."""
+    results = tmp_path / "results"
+    shutil.copytree(profile / "results", results)
+    vibrated = sorted(results.glob("*/seed*/*/summary.json"))
+    relaxed = sorted(results.glob("*/seed*/relax/relax.json"))
+    cfg = load_config(PROFILE)
+    assert len(vibrated) == len(points(cfg)) and len(relaxed) >= 1
+    # one run from an earlier invocation: on disk, not in this log
+    earlier, logged = vibrated[0], [*relaxed, *vibrated[1:]]
     log = tmp_path / "run.snakemake.log"
-    log.write_text("Building DAG of jobs...\n[Mon Dec 21 23:03:05 2026]\nrule pack:\n"
-                   "[Mon Dec 21 23:13:05 2026]\nFinished job 0.\n")
-    argv = ["--smoke", "--out", str(tmp_path), "--log", str(log), str(profile / "results")]
+    log.write_text(_planted_snakemake_log(results, logged, 600))
+    # and one run from before steal_share was recorded
+    old = formats.read_json(vibrated[1])
+    del old["steal_share"]
+    formats.write_json(vibrated[1], old)
+    argv = ["--smoke", "--out", str(tmp_path), "--log", str(log), str(results)]
     assert profile_time.main(argv) == 0
     t = read_table(tmp_path, "profile_time", {"stage", "system", "runs", "engine_s",
                                              "steal_share", "runs_without_steal"})
-    cfg = load_config(PROFILE)
     total = t[t["stage"] == "all"].iloc[0]
-    piles = {(pt.system, pt.seed) for pt in points(cfg)}
-    assert total["runs"] == len(points(cfg)) + len(piles)
-    results = profile / "results"
-    vibrated = [formats.read_json(p)["engine_wall_s"]
-                for p in results.glob("*/seed*/*/summary.json")]
-    relaxed = [formats.read_json(p)["wall_s"] for p in results.glob("*/seed*/relax/relax.json")]
-    assert len(vibrated) == len(points(cfg)) and len(relaxed) == len(piles)
-    assert total["engine_s"] == pytest.approx(sum(vibrated) + sum(relaxed))
-    assert total["runs_without_steal"] == 0 and 0 <= total["steal_share"] < 1
+    assert total["runs"] == len(logged) and total["runs_without_steal"] == 1
+    engine = {p: formats.read_json(p)["engine_wall_s"] for p in vibrated[1:]}
+    engine |= {p: formats.read_json(p)["wall_s"] for p in relaxed}
+    assert total["engine_s"] == pytest.approx(sum(engine.values()))
+    assert earlier not in engine and 0 <= total["steal_share"] < 1
     extra = json.loads((tmp_path / "profile_time.json").read_text())
     assert extra["wall_s"] == 600
-    assert extra["fan_out"] == pytest.approx(total["engine_s"] / (2 * 600))
+    assert extra["fan_out"] == pytest.approx(total["engine_s"] / (2 * 600))  # one rank each
+    # a log without a finished job is refused, naming it
+    (tmp_path / "empty.log").write_text("Building DAG of jobs...\n")
+    with pytest.raises(SystemExit, match="empty.log"):
+        profile_time.main(["--out", str(tmp_path), "--log", str(tmp_path / "empty.log"),
+                           str(results)])
 
 
 # ---------------------------------------------------------------- on planted input
