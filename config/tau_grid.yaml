@@ -9,8 +9,8 @@
 # 44 periods with a fixed transient of 14 (the longest of the main runs' detected
 # transients, bench/results/convergence.md): 30 steady periods, the wave classifier's 28
 # and more. Cost at the measured 3.3–3.6 s of engine a main period (bench/model_variants.py
-# on an idle machine): about 150 s a point, 108 points, 4.5 CPU-hours: about 2.3 hours on
-# 2 cores. Run it as `--config seeds=[1]` first (45 min) to see where the jumps are.
+# on an idle machine): about 150 s a point, 108 points, 4.5 CPU-hours. Measured: seed 1 in
+# 56 min, seeds 2-3 in 141 min on 2 cores (the suite beside it for an hour; README).
 #   snakemake --cores 2 --configfile config/tau_grid.yaml
 accuracy: 0.02
 
