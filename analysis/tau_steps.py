@@ -56,6 +56,12 @@ def _by_seed(rows: pd.DataFrame, quantity: str) -> tuple[pd.Series, pd.Series, i
     return value, bound, left_out
 
 
+def _ln_step(a: pd.Series, b: pd.Series) -> pd.Series:
+    """ln b − ln a, seed by seed (aligned on the seed index); NaN where either is missing
+    or not positive."""
+    return np.log(b.where(b > 0)) - np.log(a.where(a > 0))
+
+
 def _intervals(lo: pd.DataFrame, hi: pd.DataFrame, quantity: str):
     """Per seed at both points, the interval [d_min, d_max] of its log step (a point
     interval where both ends are measured; one-sided where one end is censored), the
@@ -64,9 +70,10 @@ def _intervals(lo: pd.DataFrame, hi: pd.DataFrame, quantity: str):
     v_hi, b_hi, ill_hi = _by_seed(hi, quantity)
     seeds = v_lo.index.intersection(v_hi.index)
     v_lo, b_lo, v_hi, b_hi = (s.reindex(seeds) for s in (v_lo, b_lo, v_hi, b_hi))
-    measured = np.log(v_hi) - np.log(v_lo)
-    d_min = measured.fillna(np.log(b_hi) - np.log(v_lo))   # censored top: at least this
-    d_max = measured.fillna(np.log(v_hi) - np.log(b_lo))   # censored bottom: at most this
+    measured = _ln_step(v_lo, v_hi)
+    d_min = measured.fillna(_ln_step(v_lo, b_hi))   # censored top: at least this
+    d_max = measured.fillna(_ln_step(b_lo, v_hi))   # censored bottom: at most this
+    # a one-sided step is open on its other side
     d_max = d_max.where(d_min.isna() | d_max.notna(), np.inf)
     d_min = d_min.where(d_max.isna() | d_min.notna(), -np.inf)
     keep = d_min.notna() & d_max.notna()
@@ -103,9 +110,8 @@ def _step_row(lo: pd.DataFrame, hi: pd.DataFrame, quantity: str, factor: float) 
     row["jump"] = bool(len(toward) >= 2 and row["min_factor"] > factor)
     for name, column in COMPANIONS.items():
         if column in lo and column in hi:
-            a = lo.set_index("seed")[column].astype(float)
-            b = hi.set_index("seed")[column].astype(float)
-            dc = (np.log(b.where(b > 0)) - np.log(a.where(a > 0))).dropna()
+            dc = _ln_step(lo.set_index("seed")[column].astype(float),
+                          hi.set_index("seed")[column].astype(float)).dropna()
             row[f"dln_{name}"] = float(dc.mean()) if len(dc) else np.nan
     for column in ("wave_state", "motion_class"):
         row[f"{column}_lo"], row[f"{column}_hi"] = _per_seed(lo, column), _per_seed(hi, column)
