@@ -55,7 +55,6 @@ from bench.common import (  # noqa: E402
     vibrate_point,
     write_results,
 )
-from decks.engine import cpu_jiffies, steal_share  # noqa: E402
 
 #: (label, engine, frame, timestep factor): the engine comparison.
 VARIANTS: tuple[tuple[str, str, str, float], ...] = (
@@ -125,10 +124,10 @@ def vibrate(label: str, gamma: float, seed: int, restart: Path, root: Path,
     engine, frame, factor = _variant(label)
     cfg = config(engine, frame, size, factor)
     work = root / _folder(label) / f"seed{seed}" / f"G{gamma:g}"
-    cpu0, stat0, t0 = _cpu_children(), cpu_jiffies(), time.perf_counter()
+    cpu0, t0 = _cpu_children(), time.perf_counter()
     summary = vibrate_point(cfg, restart, gamma, 10.0, work, seed)
     wall = time.perf_counter() - t0
-    stolen = steal_share(stat0, cpu_jiffies())
+    stolen = summary["steal_share"]  # the engine run's, as every run records it
     loop = summary["steps"] / summary["steps_per_s"]
     return {"variant": label, "Gamma": gamma, "seed": seed, "steps": summary["steps"],
             "loop_s": loop, "wall_s": wall, "cpu_s": _cpu_children() - cpu0,
