@@ -120,12 +120,7 @@ report: "report/workflow.rst"
 
 rule all:
     input:
-        "results/aggregate.csv",
-        "results/correlations.csv",
-        "results/ensemble.csv",
-        "results/onset.csv",
-        "results/dispersion.csv",
-        "results/tau_steps.csv",
+        [f"results/{table}" for table in F.SWEEP_TABLES.values()],
         FIGURES,
 
 
@@ -201,12 +196,8 @@ rule aggregate:
     input:
         [f"{run_dir(pt)}/{F.OBSERVABLES}" for pt in POINTS],
     output:
-        table=report("results/aggregate.csv", category="Tables"),
-        corr=report("results/correlations.csv", category="Tables"),
-        ensemble=report("results/ensemble.csv", category="Tables"),
-        onset=report("results/onset.csv", category="Tables"),
-        dispersion=report("results/dispersion.csv", category="Tables"),
-        steps=report("results/tau_steps.csv", category="Tables"),
+        **{name: report(f"results/{table}", category="Tables")
+           for name, table in F.SWEEP_TABLES.items()},
     log:
         "results/aggregate.log",
     run:
@@ -215,7 +206,7 @@ rule aggregate:
 
 rule figures:
     input:
-        table="results/aggregate.csv",
+        table=f"results/{F.AGGREGATE}",
         runs=[f"{run_dir(pt)}/{name}" for pt in POINTS for name in pipeline.RUN_OUTPUTS],
     output:
         [report(p, category="Figures") for p in FIGURES],

@@ -25,11 +25,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from analysis import pipeline  # noqa: E402
 from analysis.sweep import aggregate  # noqa: E402
 from granwave.config import layered_config, load_config  # noqa: E402
+from granwave.formats import SWEEP_TABLES  # noqa: E402
 from granwave.plan import points  # noqa: E402
 from granwave.runs import run_dir  # noqa: E402
 
-TABLES = ("aggregate.csv", "correlations.csv", "ensemble.csv", "onset.csv", "dispersion.csv",
-          "tau_steps.csv")
+TABLES = tuple(SWEEP_TABLES.values())  # in the order sweep.aggregate takes them
 
 
 def reanalyse(before: Path, after: Path) -> int:

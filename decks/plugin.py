@@ -1,8 +1,10 @@
 """The total-shear LAMMPS plugin (plugins/totalshear), built on demand from the repository.
 
 It adds pair style ``gran/hooke/total`` and fix ``wall/gran/total``: the source's shear
-rule, the total shear displacement of a contact kept when it slides (docs/model.md). A
-deck loads it with ``plugin load`` when ``contact.shear_history`` is ``total``. It is
+rule, the total shear displacement of a contact kept when it slides (docs/model.md), and
+(the wall in its ``rescaled`` mode) LAMMPS's own wall law in a tighter loop. A LAMMPS deck
+loads it with ``plugin load`` when ``contact.shear_history`` is ``total`` or
+``engine.wall_style`` is ``plugin`` (the default). It is
 compiled with cmake and a C++17 compiler against the installed lammps wheel (its headers,
 library and MPICH) into an ignored folder, once per version of its sources and of the
 wheel: the stamp beside the product names the hash it was built from.
@@ -19,6 +21,8 @@ import shutil
 import subprocess
 from pathlib import Path
 from typing import Any
+
+from granwave.schema import default
 
 ROOT = Path(__file__).resolve().parent.parent
 #: The plugin's sources: C++ files and their CMakeLists.txt.
@@ -39,11 +43,19 @@ def shear_history(params: dict[str, Any]) -> str:
     return params["contact"].get("shear_history", "rescaled")
 
 
+def wall_style(params: dict[str, Any]) -> str:
+    """The run's ``engine.wall_style``; a run recorded without it uses the default."""
+    return params["engine"].get("wall_style", default("engine", "wall_style"))
+
+
 def deck_plugin(params: dict[str, Any]) -> dict[str, Any]:
-    """The deck variables of the contact law: ``shear_history`` and ``plugin`` (the built
-    plugin's absolute path with the ``total`` rule, else None; built here if needed)."""
-    rule = shear_history(params)
-    return {"shear_history": rule, "plugin": str(build_plugin()) if rule == "total" else None}
+    """The deck variables of the contact law: ``shear_history``, ``wall_style`` and
+    ``plugin`` (the built plugin's absolute path where a LAMMPS deck uses its wall or the
+    ``total`` rule, else None; built here if needed)."""
+    rule, walls = shear_history(params), wall_style(params)
+    needs = params["engine"]["name"] == "lammps" and (rule == "total" or walls == "plugin")
+    return {"shear_history": rule, "wall_style": walls,
+            "plugin": str(build_plugin()) if needs else None}
 
 
 def lammps_cmake_dir() -> Path:

@@ -162,6 +162,10 @@ def _engine_problems(cfg: dict[str, Any]) -> list[str]:
                         f"{rec.name}: {rec.shear_histories_why} (use "
                         f"{' or '.join(map(repr, rec.shear_histories))} with {rec.name}, or "
                         f"engine.name: {able})")
+    if rule == "total" and eng["wall_style"] == "lammps" and rec.name == "lammps":
+        problems.append("config key 'engine.wall_style' = 'lammps' cannot run "
+                        "contact.shear_history: total (LAMMPS's own wall rescales the shear "
+                        "displacement; use plugin, the default)")
     if rec.max_ranks is not None and eng["mpi_ranks"] > rec.max_ranks:
         ranks = "one rank" if rec.max_ranks == 1 else f"at most {rec.max_ranks} ranks"
         problems.append(f"config key 'engine.mpi_ranks' = {eng['mpi_ranks']!r}: the "

@@ -34,6 +34,16 @@ R_DELAY = "r_delay.csv"  # r against the delay of t_a after the U peak (analysis
 #: steady landing, peak U against what could set it (analysis/impact.py).
 REVERSAL, IMPACT = "reversal.csv", "impact.csv"
 
+# ---- the sweep's tables (results/), written by analysis.sweep.aggregate ----
+AGGREGATE = "aggregate.csv"  # one row per run
+#: Every sweep table by the aggregate rule's output name, in the order
+#: :func:`analysis.sweep.aggregate` takes their paths (the Snakefile and
+#: bench/reanalyse_profile.py both read this list).
+SWEEP_TABLES = {
+    "table": AGGREGATE, "corr": "correlations.csv", "ensemble": "ensemble.csv",
+    "onset": "onset.csv", "dispersion": "dispersion.csv", "steps": "tau_steps.csv",
+}
+
 
 def write_json(path: Path, payload: dict[str, Any]) -> None:
     """Write ``payload`` as indented JSON (atomically: a reader never sees half a file)."""

@@ -77,29 +77,21 @@ def point_index(pts: list[Point]) -> dict[tuple[str, int, str], Point]:
     return {(pt.system, pt.seed, pt.key): pt for pt in pts}
 
 
-#: Contact keys added after runs existed: a run records each only where it is not the
-#: default (``shear_history: rescaled``, ``rotation: true``).
-RECORDED_IF_CHANGED = ("shear_history", "rotation")
+#: Keys added after runs existed, by section: a run records each only where it is not the
+#: default, so that runs of the defaults keep the parameters, and Snakemake's params
+#: trigger, that they had before the keys existed.
+RECORDED_IF_CHANGED = {
+    "contact": ("shear_history", "rotation"),
+    "vibrate": ("contact_forces",),
+    "engine": ("wall_style",),  # the plugin's walls give LAMMPS's own numbers
+}
 
 
-def contact_params(contact: dict[str, Any]) -> dict[str, Any]:
-    """The contact law as a run records it: :data:`RECORDED_IF_CHANGED` keys only where
-    they are not the default, so that runs of the default law keep the parameters, and
-    Snakemake's params trigger, that they had before the keys existed."""
-    return {k: v for k, v in contact.items()
-            if k not in RECORDED_IF_CHANGED or v != default("contact", k)}
-
-
-#: Vibrate keys added after runs existed: recorded only where not the default.
-VIBRATE_RECORDED_IF_CHANGED = ("contact_forces",)
-
-
-def vibrate_record(vib: dict[str, Any]) -> dict[str, Any]:
-    """The ``vibrate`` section as a run records it: :data:`VIBRATE_RECORDED_IF_CHANGED`
-    keys only where they are not the default, so that default runs keep the parameters
-    (and Snakemake's params trigger) they had before the keys existed."""
-    return {k: v for k, v in vib.items()
-            if k not in VIBRATE_RECORDED_IF_CHANGED or v != default("vibrate", k)}
+def recorded(section: str, values: dict[str, Any]) -> dict[str, Any]:
+    """Config ``section``'s ``values`` as a run records them: the keys of
+    :data:`RECORDED_IF_CHANGED` only where they are not the schema's default."""
+    late = RECORDED_IF_CHANGED.get(section, ())
+    return {k: v for k, v in values.items() if k not in late or v != default(section, k)}
 
 
 def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
@@ -116,12 +108,12 @@ def relax_params(cfg: dict[str, Any], system: str, seed: int) -> dict[str, Any]:
         "particles": dict(cfg["particles"]),
         "radius_min": r_min,
         "radius_max": r_max,
-        "contact": contact_params(cfg["contact"]),
+        "contact": recorded("contact", cfg["contact"]),
         "gravity": float(cfg["gravity"]),
         "timestep": float(cfg["timestep"]),
         "accuracy": cfg["accuracy"],
         "relax": dict(cfg["relax"]),
-        "engine": {**cfg["engine"], "frame": engine_frame(
+        "engine": {**recorded("engine", cfg["engine"]), "frame": engine_frame(
             cfg["engine"], cfg["vibrate"]["checkpoint_periods"] > 0)},
         "guards": dict(cfg["guards"]),
     }
@@ -147,7 +139,7 @@ def vibrate_params(cfg: dict[str, Any], point: Point) -> dict[str, Any]:
             "series_every": max(1, round(vib["series_interval"] / params["timestep"])),
             "dump_every": max(1, spp // vib["dumps_per_period"]),
             "checkpoint_every": round(vib["checkpoint_periods"] * spp),
-            "vibrate": vibrate_record(vib),
+            "vibrate": recorded("vibrate", vib),
         }
     )
     return params

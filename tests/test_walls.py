@@ -100,10 +100,12 @@ def _commands(deck: str) -> str:
     return "\n".join(ln for ln in deck.splitlines() if not ln.lstrip().startswith("#"))
 
 
-def _decks(engine: str, frame: str, walls: str) -> tuple[str, str]:
+def _decks(engine: str, frame: str, walls: str,
+           wall_style: str = "plugin") -> tuple[str, str]:
     system = {"W": 1.0, "N": 10, "Gamma": [3.0], "f": [10.0], "walls": walls}
-    cfg = load_config(tiny_config(systems={"tiny": system}, engine={"name": engine,
-                                                                      "frame": frame}))
+    cfg = load_config(tiny_config(systems={"tiny": system}, engine={
+        "name": engine, "frame": frame, **({"wall_style": wall_style}
+                                            if engine == "lammps" else {})}))
     params = vibrate_params(cfg, Point("tiny", 1, 3.0, 10.0))
     rec = engines.engine(engine)
     relax = render(rec.template("relax"), {**deck_context(relax_params(cfg, "tiny", 1)),
@@ -115,13 +117,21 @@ def _decks(engine: str, frame: str, walls: str) -> tuple[str, str]:
 
 
 @pytest.mark.parametrize("frame", ["lab", "plate"])
-def test_lammps_decks_render_walls(frame):
-    relax, vibrate = _decks("lammps", frame, "frictional")
+@pytest.mark.parametrize("wall_style", ["plugin", "lammps"])
+def test_lammps_decks_render_walls(frame, wall_style):
+    relax, vibrate = _decks("lammps", frame, "frictional", wall_style)
     for deck in (relax, vibrate):
         assert "{{" not in deck and "{%" not in deck
-        assert deck.count("fix             walls all wall/gran granular hooke 10000000.0 "
-                          "10000.0") == 1
-        assert "damping mass_velocity xplane 0.0 1.0" in deck
+        if wall_style == "lammps":
+            assert deck.count("fix             walls all wall/gran granular hooke "
+                              "10000000.0 10000.0") == 1
+            assert "damping mass_velocity xplane 0.0 1.0" in deck
+            assert "plugin load" not in deck
+        else:  # the plugin's wall in LAMMPS's rule, the plugin loaded before the restart
+            assert deck.count("fix             walls all wall/gran/total 10000000.0 "
+                              "10000.0 10000000.0 0.2 &\n                xplane 0.0 1.0") == 1
+            assert deck.count("history rescaled") == 2  # the plate's and the walls'
+            assert deck.index("plugin load") < deck.index("wall/gran/total")
     assert "boundary        f fm p" in relax  # the vibrate deck's boundary is the restart's
     assert "wiggle" not in relax
     amplitude = 3.0 * 981.0 / (4 * math.pi**2 * 100.0)
