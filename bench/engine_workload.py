@@ -24,6 +24,7 @@ the paired ratio to ``lammps lab`` on the same (Γ, seed), and each variant's to
 
     .venv/bin/python bench/engine_workload.py        # about 12 minutes on 2 cores
     .venv/bin/python bench/engine_workload.py --timesteps  # dt against dt/2, same points
+    .venv/bin/python bench/engine_workload.py --wall-styles  # the plugin's walls, LAMMPS's
     .venv/bin/python bench/engine_workload.py --timestep 5e-7 --periods 2 --gammas 3 \
         --name engine_workload_5e-7   # the engines from rest at the paper's timestep
     .venv/bin/python bench/engine_workload.py --smoke --out DIR   # tiny, seconds
@@ -31,6 +32,7 @@ the paired ratio to ``lammps lab`` on the same (Γ, seed), and each variant's to
 
 from __future__ import annotations
 
+import hashlib
 import re
 import resource
 import sys
@@ -55,6 +57,7 @@ from bench.common import (  # noqa: E402
     vibrate_point,
     write_results,
 )
+from granwave.formats import SERIES  # noqa: E402
 
 #: (label, engine, frame, timestep factor): the engine comparison.
 VARIANTS: tuple[tuple[str, str, str, float], ...] = (
@@ -68,6 +71,14 @@ DT_VARIANTS: tuple[tuple[str, str, str, float], ...] = (
     ("lammps lab", "lammps", "lab", 1.0),
     ("lammps lab, dt/2", "lammps", "lab", 0.5),
 )
+#: ``--wall-styles``: the plugin's wall (engine.wall_style: plugin, the default) against
+#: LAMMPS's own wall/gran granular on the same points (the same numbers to the last bit).
+WALL_VARIANTS: tuple[tuple[str, str, str, float], ...] = (
+    ("lammps lab", "lammps", "lab", 1.0),
+    ("lammps lab, LAMMPS wall", "lammps", "lab", 1.0),
+)
+#: The engine.wall_style of the variants that do not run the default.
+WALL_STYLE = {"lammps lab, LAMMPS wall": "lammps"}
 REFERENCE = "lammps lab"
 
 
@@ -88,25 +99,29 @@ class Sizes:
 SMOKE = Sizes(scene=(2.0, 30), gammas=(3.0,), seeds=(1, 2), periods=3.0, relax_steps=100_000)
 
 
-def config(engine: str, frame: str, size: Sizes, factor: float = 1.0) -> dict[str, Any]:
-    """The validated config of one variant (timestep ``factor`` × the sizes')."""
+def config(engine: str, frame: str, size: Sizes, factor: float = 1.0,
+           wall_style: str | None = None) -> dict[str, Any]:
+    """The validated config of one variant (timestep ``factor`` × the sizes'; LAMMPS's
+    ``wall_style`` where given)."""
     width, n = size.scene
+    walls = {"wall_style": wall_style} if wall_style else {}
     return scene_config({"W": width, "N": n, "Gamma": list(size.gammas), "f": [10.0]},
-                        engine={"name": engine, "frame": frame},
+                        engine={"name": engine, "frame": frame, **walls},
                         timestep=size.timestep * factor,
                         relax={"steps": round(size.relax_steps / factor)},
                         vibrate={"periods": size.periods})
 
 
-def _variant(label: str) -> tuple[str, str, float]:
-    return next((e, fr, k) for lab, e, fr, k in (*VARIANTS, *DT_VARIANTS) if lab == label)
+def _config(label: str, size: Sizes) -> dict[str, Any]:
+    """The config of the variant ``label``."""
+    engine, frame, factor = next((e, fr, k) for lab, e, fr, k in
+                                 (*VARIANTS, *DT_VARIANTS, *WALL_VARIANTS) if lab == label)
+    return config(engine, frame, size, factor, WALL_STYLE.get(label))
 
 
 def relax(label: str, seed: int, root: Path, size: Sizes) -> Path:
     """Pack and relax the pile of one variant and seed; the restart."""
-    engine, frame, factor = _variant(label)
-    return relaxed_pile(config(engine, frame, size, factor), root / _folder(label) /
-                        f"seed{seed}", seed)
+    return relaxed_pile(_config(label, size), root / _folder(label) / f"seed{seed}", seed)
 
 
 def _folder(label: str) -> str:
@@ -121,15 +136,16 @@ def _cpu_children() -> float:
 def vibrate(label: str, gamma: float, seed: int, restart: Path, root: Path,
             size: Sizes) -> dict[str, Any]:
     """One whole vibrate point of one variant; its timings."""
-    engine, frame, factor = _variant(label)
-    cfg = config(engine, frame, size, factor)
+    cfg = _config(label, size)
     work = root / _folder(label) / f"seed{seed}" / f"G{gamma:g}"
     cpu0, t0 = _cpu_children(), time.perf_counter()
     summary = vibrate_point(cfg, restart, gamma, 10.0, work, seed)
     wall = time.perf_counter() - t0
     stolen = summary["steal_share"]  # the engine run's, as every run records it
     loop = summary["steps"] / summary["steps_per_s"]
+    series = hashlib.sha256((work / SERIES).read_bytes()).hexdigest()
     return {"variant": label, "Gamma": gamma, "seed": seed, "steps": summary["steps"],
+            "series_sha256": series,
             "loop_s": loop, "wall_s": wall, "cpu_s": _cpu_children() - cpu0,
             "steps_per_s": summary["steps_per_s"],
             "steal_share": stolen if stolen is not None else 0.0}
@@ -172,12 +188,23 @@ def summarise(runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+def _same_series(runs: pd.DataFrame) -> str:
+    """The wall styles' sentence: how many (Γ, seed) gave byte-identical series."""
+    same = runs.groupby(["Gamma", "seed"])["series_sha256"].nunique() == 1
+    return (f"LAMMPS lab with the plugin's walls (engine.wall_style: plugin, `lammps lab`) "
+            f"and with LAMMPS's own wall/gran granular, each from its own relaxed pile: "
+            f"the series of {same.sum()} of {len(same)} (Γ, seed) byte-identical, relaxation "
+            f"and vibration; ")
+
+
 def report(runs: pd.DataFrame, table: pd.DataFrame, size: Sizes) -> str:
     """The markdown summary."""
     width, n = size.scene
     every = table[table["Gamma"] == "all"].set_index("variant")
     lines = [
-        "# The engines on whole vibrate points (bench/engine_workload.py)", "",
+        ("# The plugin's walls against LAMMPS's own on whole vibrate points "
+         "(bench/engine_workload.py --wall-styles)" if set(WALL_STYLE) & set(runs["variant"])
+         else "# The engines on whole vibrate points (bench/engine_workload.py)"), "",
         f"Main scene W = {width:g} cm, N = {n}, f = 10 Hz; dt = {size.timestep:g} s, "
         f"{size.periods:g} periods per point from the relaxed pile (its own per engine "
         f"and seed, {size.relax_steps} relaxation steps); Γ = "
@@ -185,6 +212,7 @@ def report(runs: pd.DataFrame, table: pd.DataFrame, size: Sizes) -> str:
         f"{', '.join(map(str, size.seeds))}. "
         + ("LAMMPS lab at the timestep and at half of it (twice the steps, the same "
            "physical run and relaxation), " if "lammps lab, dt/2" in set(runs["variant"])
+           else _same_series(runs) if set(WALL_STYLE) & set(runs["variant"])
            else "Three decks of the same physics, ")
         + "2 workers, the variants of one (Γ, seed) side by side in rotated order. Loop: "
         "the engine's loop time; ratio: the total loop time over `lammps lab`'s on the "
@@ -215,6 +243,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--timesteps", action="store_true",
                         help="instead of the engines: LAMMPS lab at the timestep and at half "
                         "of it (engine_workload_dt.*)")
+    parser.add_argument("--wall-styles", action="store_true",
+                        help="instead of the engines: LAMMPS lab with the plugin's walls and "
+                        "with LAMMPS's own (wall_style.*)")
     parser.add_argument("--timestep", type=float, help="another timestep (s)")
     parser.add_argument("--periods", type=float, help="another run length (periods)")
     parser.add_argument("--gammas", type=float, nargs="+", help="other Γ")
@@ -229,8 +260,10 @@ def main(argv: Sequence[str] | None = None) -> int:
                "relax_steps": round(size.relax_steps * size.timestep / args.timestep)
                if args.timestep else None}
     size = replace(size, **{k: v for k, v in changes.items() if v is not None})
-    labels = [v[0] for v in (DT_VARIANTS if args.timesteps else VARIANTS)]
-    name = args.name or ("engine_workload_dt" if args.timesteps else "engine_workload")
+    variants, name = ((DT_VARIANTS, "engine_workload_dt") if args.timesteps else
+                      (WALL_VARIANTS, "wall_style") if args.wall_styles else
+                      (VARIANTS, "engine_workload"))
+    labels, name = [v[0] for v in variants], args.name or name
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
         with ProcessPoolExecutor(2) as pool:

@@ -203,8 +203,8 @@ properties:
           plugin: fix wall/gran/total of the project's plugin (plugins/totalshear, built
           on first use with cmake and g++) in the run's shear rule; with rescaled it does
           wall/gran granular's arithmetic operation for operation, so the series and dumps
-          are LAMMPS's own to the last bit, in a loop that makes a main-scene step about
-          1.15x faster (bench/results/wall_style.md). lammps: LAMMPS's own fix wall/gran
+          are LAMMPS's own to the last bit, in a loop that makes a main-scene step 1.16x
+          faster (bench/results/wall_style.md). lammps: LAMMPS's own fix wall/gran
           granular hooke ... linear_history ... mass_velocity (rescaled rule only): the
           reference the plugin is checked against.
         enum: [plugin, lammps]

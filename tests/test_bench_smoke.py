@@ -247,8 +247,9 @@ def test_full_sizes_are_valid_configs():
     for dt in (*eo.dts, eo.relax_dt):
         for periods in (eo.periods, eo.warm_periods):
             engine_options.config(dt, periods, eo)
-    for _, name, frame, factor in (*engine_workload.VARIANTS, *engine_workload.DT_VARIANTS):
-        engine_workload.config(name, frame, engine_workload.Sizes(), factor)
+    for label, *_ in (*engine_workload.VARIANTS, *engine_workload.DT_VARIANTS,
+                      *engine_workload.WALL_VARIANTS):
+        engine_workload._config(label, engine_workload.Sizes())
     mv = model_variants.Sizes()
     for code in mv.variants:
         for system in mv.systems():
@@ -534,6 +535,13 @@ def test_engine_workload_smoke(tmp_path):
     ref = dt[dt["variant"] == engine_workload.REFERENCE]
     assert len(half) == len(ref) == 2
     assert (half["steps"].to_numpy() == 2 * ref["steps"].to_numpy()).all()
+    # the two wall styles on the same (Γ, seed): the same series to the last bit
+    assert engine_workload.main(["--smoke", "--out", str(tmp_path), "--wall-styles"]) == 0
+    walls = pd.read_csv(tmp_path / "wall_style_runs.csv")
+    assert set(walls["variant"]) == {v[0] for v in engine_workload.WALL_VARIANTS}
+    assert (walls.groupby(["Gamma", "seed"])["series_sha256"].nunique() == 1).all()
+    assert "the series of 2 of 2 (Γ, seed) byte-identical" in (
+        tmp_path / "wall_style.md").read_text()
 
 
 def test_dt_vs_seeds_finds_a_planted_timestep_bias(tmp_path):
