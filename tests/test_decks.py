@@ -60,7 +60,10 @@ def test_vibrate_deck_renders_the_physics():
                                      "resume": 0, "final_file": "f"})
     assert "{{" not in deck and "{%" not in deck
     assert f"wiggle y {params['amplitude']} 0.1" in deck
-    assert "damping mass_velocity" in deck and "tangential linear_history" in deck
+    # LAMMPS's wall law, computed by the plugin's wall (engine.wall_style: plugin)
+    assert "fix             plate all wall/gran/total 10000000.0 10000.0 10000000.0 0.2" in deck
+    assert "history rescaled" in deck and deck.index("plugin load") < deck.index("read_restart")
+    assert "fix             flat" not in deck  # enforce2d: a no-op here (_integrate.lmp.j2)
     assert "fix             move all nve/sphere disc" in deck
     assert "reset_timestep  0" in deck
     assert deck.rstrip().endswith("write_restart   f")  # the continuation chain's state

@@ -24,7 +24,10 @@ STORE = {"lammps": (" contacts", "f_plate[3]"),
 def test_series_p_is_the_walls_force(tmp_path, engine, frame):
     if engine == "liggghts" and frame == "lab":
         pytest.skip("LIGGGHTS runs in the plate frame only")
-    cfg = load_config(tiny_config(engine={"name": engine, "frame": frame},
+    # LAMMPS's own wall, whose per-atom store the plugin's wall lacks (the two give the
+    # same numbers: tests/test_wall_style.py)
+    walls = {"wall_style": "lammps"} if engine == "lammps" else {}
+    cfg = load_config(tiny_config(engine={"name": engine, "frame": frame, **walls},
                                   relax={"steps": 200_000}, vibrate={"periods": 0.5}))
     pile = relax_params(cfg, "tiny", 1)
     stages.pack(pile, tmp_path / "pack.data", tmp_path / "pack.json")

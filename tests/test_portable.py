@@ -1,5 +1,5 @@
 """A results folder moved elsewhere can be rerun by hand: decks name files relative to
-their run folder (real engine)."""
+their run folder, and load the plugin from this checkout's build (real engine)."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ import numpy as np
 from analysis.readers import read_series
 from decks import stages
 from decks.engine import run_engine
+from decks.plugin import build_plugin
 from granwave.plan import Point, vibrate_params
 
 
@@ -23,7 +24,12 @@ def test_a_copied_run_folder_reruns_its_decks_there(tiny_cfg, relaxed, tmp_path)
     assert 'read_data       "../pack.data"' in decks["relax"]
     assert 'read_restart    "../relax/relax.restart"' in decks["vibrate"]
     for text in decks.values():
-        assert str(seed_dir) not in text and '"/' not in text
+        # the one absolute path is the plugin's, a build product of this checkout (as the
+        # engine binary is): the decks load it from there wherever the folder goes
+        loads = [ln for ln in text.splitlines() if ln.startswith("plugin load")]
+        assert loads == [f'plugin load     "{build_plugin()}"']
+        rest = "\n".join(ln for ln in text.splitlines() if ln not in loads)
+        assert str(seed_dir) not in rest and '"/' not in rest
 
     moved = tmp_path / "elsewhere" / "seed1"
     shutil.copytree(seed_dir, moved)
