@@ -39,12 +39,25 @@ class Impact:
     speed: float
 
 
-def _sin_minus_x(s):
-    """sin(s) − s without cancellation for small s (series below 0.1)."""
-    s = np.asarray(s, float)
+def _series(s):
+    """sin(s) − s by its Taylor series, for |s| < 0.1."""
     s2 = s * s
-    series = -s * s2 / 6.0 * (1.0 - s2 / 20.0 * (1.0 - s2 / 42.0 * (1.0 - s2 / 72.0)))
-    return np.where(np.abs(s) < 0.1, series, np.sin(s) - s)
+    return -s * s2 / 6.0 * (1.0 - s2 / 20.0 * (1.0 - s2 / 42.0 * (1.0 - s2 / 72.0)))
+
+
+def _sin_minus_x(s):
+    """sin(s) − s without cancellation for small s (series below 0.1). Each form is
+    evaluated only where it is used (a root search calls this with one s at a time and
+    scans windows of thousands, nearly all beyond 0.1): the same numbers, several times
+    faster than evaluating both everywhere."""
+    if np.ndim(s) == 0:
+        return _series(np.float64(s)) if abs(s) < 0.1 else np.sin(np.float64(s)) - s
+    s = np.asarray(s, float)
+    out = np.sin(s) - s
+    small = np.abs(s) < 0.1
+    if small.any():
+        out[small] = _series(s[small])
+    return out
 
 
 def _gap(s, phi0: float, w0: float, gamma: float):
