@@ -51,7 +51,8 @@ def _sin_minus_x(s):
     scans windows of thousands, nearly all beyond 0.1): the same numbers, several times
     faster than evaluating both everywhere."""
     if np.ndim(s) == 0:
-        return _series(np.float64(s)) if abs(s) < 0.1 else np.sin(np.float64(s)) - s
+        s = float(s)
+        return _series(s) if abs(s) < 0.1 else math.sin(s) - s
     s = np.asarray(s, float)
     out = np.sin(s) - s
     small = np.abs(s) < 0.1
@@ -63,8 +64,10 @@ def _sin_minus_x(s):
 def _gap(s, phi0: float, w0: float, gamma: float):
     """Height of the ball above the plate a time s after leaving it at φ0 with relative
     speed w0 (dimensionless units), written without cancellation for small s: the
-    chattering flights are as short as 1e-9 rad."""
-    return (w0 * s - 0.5 * s * s - 2.0 * gamma * math.cos(phi0) * np.sin(0.5 * s) ** 2
+    chattering flights are as short as 1e-9 rad. A scalar s (the root search's calls)
+    is evaluated with math, the same operations without numpy's per-call cost."""
+    half = math.sin(0.5 * s) if np.ndim(s) == 0 else np.sin(0.5 * s)
+    return (w0 * s - 0.5 * s * s - 2.0 * gamma * math.cos(phi0) * half ** 2
             - gamma * math.sin(phi0) * _sin_minus_x(s))
 
 
