@@ -201,9 +201,10 @@ def report(runs: pd.DataFrame, table: pd.DataFrame, size: Sizes) -> str:
     """The markdown summary."""
     width, n = size.scene
     every = table[table["Gamma"] == "all"].set_index("variant")
+    walls = bool(set(WALL_STYLE) & set(runs["variant"]))  # the --wall-styles comparison
     lines = [
         ("# The plugin's walls against LAMMPS's own on whole vibrate points "
-         "(bench/engine_workload.py --wall-styles)" if set(WALL_STYLE) & set(runs["variant"])
+         "(bench/engine_workload.py --wall-styles)" if walls
          else "# The engines on whole vibrate points (bench/engine_workload.py)"), "",
         f"Main scene W = {width:g} cm, N = {n}, f = 10 Hz; dt = {size.timestep:g} s, "
         f"{size.periods:g} periods per point from the relaxed pile (its own per engine "
@@ -212,7 +213,7 @@ def report(runs: pd.DataFrame, table: pd.DataFrame, size: Sizes) -> str:
         f"{', '.join(map(str, size.seeds))}. "
         + ("LAMMPS lab at the timestep and at half of it (twice the steps, the same "
            "physical run and relaxation), " if "lammps lab, dt/2" in set(runs["variant"])
-           else _same_series(runs) if set(WALL_STYLE) & set(runs["variant"])
+           else _same_series(runs) if walls
            else "Three decks of the same physics, ")
         + "2 workers, the variants of one (Γ, seed) side by side in rotated order. Loop: "
         "the engine's loop time; ratio: the total loop time over `lammps lab`'s on the "

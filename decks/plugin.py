@@ -40,7 +40,7 @@ class PluginBuildError(RuntimeError):
 
 def shear_history(params: dict[str, Any]) -> str:
     """The run's ``contact.shear_history``; a run recorded without it used ``rescaled``."""
-    return params["contact"].get("shear_history", "rescaled")
+    return params["contact"].get("shear_history", default("contact", "shear_history"))
 
 
 def wall_style(params: dict[str, Any]) -> str:

@@ -45,15 +45,10 @@ def _series(s):
     return -s * s2 / 6.0 * (1.0 - s2 / 20.0 * (1.0 - s2 / 42.0 * (1.0 - s2 / 72.0)))
 
 
-def _sin_minus_x(s):
-    """sin(s) − s without cancellation for small s (series below 0.1). Each form is
-    evaluated only where it is used (a root search calls this with one s at a time and
-    scans windows of thousands, nearly all beyond 0.1): the same numbers, several times
-    faster than evaluating both everywhere."""
-    if np.ndim(s) == 0:
-        s = float(s)
-        return _series(s) if abs(s) < 0.1 else math.sin(s) - s
-    s = np.asarray(s, float)
+def _sin_minus_x(s: np.ndarray) -> np.ndarray:
+    """sin(s) − s without cancellation for small s (series below 0.1), elementwise. Each
+    form is evaluated only where it is used (the scans' windows lie nearly all beyond
+    0.1): the same numbers, several times faster than evaluating both everywhere."""
     out = np.sin(s) - s
     small = np.abs(s) < 0.1
     if small.any():
@@ -66,9 +61,15 @@ def _gap(s, phi0: float, w0: float, gamma: float):
     speed w0 (dimensionless units), written without cancellation for small s: the
     chattering flights are as short as 1e-9 rad. A scalar s (the root search's calls)
     is evaluated with math, the same operations without numpy's per-call cost."""
-    half = math.sin(0.5 * s) if np.ndim(s) == 0 else np.sin(0.5 * s)
+    if np.ndim(s) == 0:
+        s = float(s)
+        half, sin_minus_s = math.sin(0.5 * s), (_series(s) if abs(s) < 0.1
+                                                 else math.sin(s) - s)
+    else:
+        s = np.asarray(s, float)
+        half, sin_minus_s = np.sin(0.5 * s), _sin_minus_x(s)
     return (w0 * s - 0.5 * s * s - 2.0 * gamma * math.cos(phi0) * half ** 2
-            - gamma * math.sin(phi0) * _sin_minus_x(s))
+            - gamma * math.sin(phi0) * sin_minus_s)
 
 
 def _rel_speed(s: float, phi0: float, w0: float, gamma: float) -> float:
