@@ -11,6 +11,7 @@ import shutil
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -230,9 +231,12 @@ def run_engine(
     if number := stop.requested():  # a job step that took note of a stop starts no engine
         raise interrupted(f"stopped by {signal_name(number)} before the engine started")
     try:
-        with stdout.open("w") as out:
+        # Open MPI's session files in a folder of this run's own: isolated singletons all
+        # name theirs /tmp/ompi.<host>.<uid>/jf.0, and one that ends removes that folder
+        # under another starting beside it (MPI_Init fails; MPICH ignores the variable)
+        with stdout.open("w") as out, tempfile.TemporaryDirectory(prefix="granwave-mpi-") as mpi:
             proc = subprocess.Popen(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
-                                    env=engine_env(engine))
+                                    env={**engine_env(engine), "OMPI_MCA_orte_tmpdir_base": mpi})
             _wait(proc)
     except KeyboardInterrupt:  # _wait has already stopped the engine
         raise interrupted("Ctrl-C") from None
