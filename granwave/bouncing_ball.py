@@ -27,6 +27,10 @@ from scipy.optimize import brentq
 STICK_SPEED = 1e-9
 #: Longest flight searched for an impact (radians of plate phase).
 MAX_FLIGHT = 40 * math.pi
+#: Grid points of one scan window for the next impact (:func:`_next_impact`), and of its
+#: first piece.
+SCAN_POINTS = 4096
+FIRST_SCAN = 32
 
 
 @dataclass(frozen=True)
@@ -61,7 +65,7 @@ def _gap(s, phi0: float, w0: float, gamma: float):
     speed w0 (dimensionless units), written without cancellation for small s: the
     chattering flights are as short as 1e-9 rad. A scalar s (the root search's calls)
     is evaluated with math, the same operations without numpy's per-call cost."""
-    if np.ndim(s) == 0:
+    if isinstance(s, float) or np.ndim(s) == 0:  # brentq's floats skip np.ndim's asarray
         s = float(s)
         half, sin_minus_s = math.sin(0.5 * s), (_series(s) if abs(s) < 0.1
                                                  else math.sin(s) - s)
@@ -79,23 +83,32 @@ def _rel_speed(s: float, phi0: float, w0: float, gamma: float) -> float:
 
 def _next_impact(phi0: float, w0: float, gamma: float) -> float:
     """Flight time until the ball, leaving the plate at φ0 with relative speed w0 ≥ 0,
-    touches it again."""
+    touches it again.
+
+    The gap is scanned on the grid s = start + k h, k = 0 … SCAN_POINTS − 1, window after
+    window, for its first negative value; within a window the grid is evaluated in pieces
+    of FIRST_SCAN, 2 FIRST_SCAN, … points, which stops at the first piece with a negative
+    value. The grid's points are the same floats either way, so the root is to the last
+    bit that of one whole-window scan, at a fraction of its cost for the chattering
+    flights, whose impact lies a few grid steps from take-off."""
     curvature = 1.0 + gamma * math.cos(phi0)  # −z''(0): > 0 means the plate catches up
     estimate = 2.0 * w0 / curvature if curvature > 0 else math.inf
     h = min(0.01, 0.25 * estimate) if w0 > 0 else 0.01
     start = h
     while start < MAX_FLIGHT:
-        s = start + h * np.arange(4096)
-        z = _gap(s, phi0, w0, gamma)
-        neg = np.nonzero(z < 0)[0]
-        if neg.size:
-            k = int(neg[0])
-            if k == 0 and start == h:
-                raise RuntimeError(f"impact closer than {h:g} rad to take-off at φ = {phi0}")
-            lo = s[k - 1] if k > 0 else start - h
-            return brentq(_gap, lo, s[k], args=(phi0, w0, gamma), xtol=1e-15, rtol=1e-15,
-                          maxiter=200)
-        start = s[-1] + h
+        k0, n = 0, FIRST_SCAN
+        while k0 < SCAN_POINTS:
+            s = start + h * np.arange(k0, k0 + n)
+            neg = np.nonzero(_gap(s, phi0, w0, gamma) < 0)[0]
+            if neg.size:
+                k = k0 + int(neg[0])
+                if k == 0 and start == h:
+                    raise RuntimeError(f"impact closer than {h:g} rad to take-off at φ = {phi0}")
+                lo = start + h * (k - 1) if k > 0 else start - h
+                return brentq(_gap, lo, s[neg[0]], args=(phi0, w0, gamma), xtol=1e-15,
+                              rtol=1e-15, maxiter=200)
+            k0, n = k0 + n, min(2 * n, SCAN_POINTS - k0 - n)
+        start = start + h * (SCAN_POINTS - 1) + h
         h = 0.01
     raise RuntimeError(f"no impact within {MAX_FLIGHT:g} rad (Γ = {gamma})")
 

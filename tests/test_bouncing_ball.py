@@ -39,6 +39,71 @@ def test_sticking_ball_leaves_when_the_plate_pulls_away_faster_than_g():
     assert abs(bb._gap(s, takeoff, 0.0, gamma)) < 1e-12
 
 
+def _whole_window_impact(phi0: float, w0: float, gamma: float) -> float:
+    """The impact search as one SCAN_POINTS-point scan per window (the form before the
+    windows were evaluated in pieces): the reference the pieces must reproduce bit for bit."""
+    from scipy.optimize import brentq
+
+    curvature = 1.0 + gamma * math.cos(phi0)
+    estimate = 2.0 * w0 / curvature if curvature > 0 else math.inf
+    h = min(0.01, 0.25 * estimate) if w0 > 0 else 0.01
+    start = h
+    while True:
+        s = start + h * np.arange(bb.SCAN_POINTS)
+        neg = np.nonzero(bb._gap(s, phi0, w0, gamma) < 0)[0]
+        if neg.size:
+            k = int(neg[0])
+            lo = s[k - 1] if k > 0 else start - h
+            return brentq(bb._gap, lo, s[k], args=(phi0, w0, gamma), xtol=1e-15,
+                          rtol=1e-15, maxiter=200)
+        start, h = s[-1] + h, 0.01
+
+
+@pytest.mark.parametrize("phi0, w0, gamma", [
+    (2.3, 0.0, 2.0),        # from rest: a flight of about 4 rad, several pieces deep
+    (0.5, 1e-4, 3.0),       # a chattering hop: h = 1.4e-5 rad, the root in the first piece
+    (0.5, 0.05, 3.0),       # a short rebound: h below 0.01
+    (2.0, 1e-4, 3.0),       # a slow take-off the plate does not catch: about 6 rad
+    (2.6, 6.0, 5.0),        # a long flight: the root in the window's last pieces
+    (2.9, 25.0, 5.0),       # longer than one window of 4096 steps of 0.01 rad
+])
+def test_impact_search_in_pieces_is_the_whole_window_search(phi0, w0, gamma):
+    got, want = bb._next_impact(phi0, w0, gamma), _whole_window_impact(phi0, w0, gamma)
+    assert got == want  # the same grid points, so the same bracket and root, to the bit
+
+
+def test_impact_search_pieces_cover_the_grid_once(monkeypatch):
+    # the pieces of a 52-rad search (two windows) are the grid start + k h, every k once
+    # and in order, so no grid point is skipped or scanned twice
+    seen = []
+    gap = bb._gap
+
+    def recording(s, *args):
+        if np.ndim(s):
+            seen.append(np.array(s))
+        return gap(s, *args)
+
+    monkeypatch.setattr(bb, "_gap", recording)
+    bb._next_impact(2.9, 25.0, 5.0)
+    first = 0.01 + 0.01 * np.arange(bb.SCAN_POINTS)
+    scanned = np.concatenate(seen)
+    second = first[-1] + 0.01 + 0.01 * np.arange(scanned.size - bb.SCAN_POINTS)
+    assert scanned.tobytes() == np.concatenate([first, second]).tobytes()
+
+
+def test_bounce_in_pieces_is_the_whole_window_bounce(monkeypatch):
+    # 1500 impacts of a chaotic ball (Γ = 3.3, e_pw: about 280 landings and their
+    # chattering): a single bit of difference in one impact would grow into the phases
+    import itertools
+
+    def phases():
+        return [i.phase for i in itertools.islice(bb.bounce(3.3, E_PW), 1500)]
+
+    got = phases()
+    monkeypatch.setattr(bb, "_next_impact", _whole_window_impact)
+    assert got == phases()
+
+
 def test_first_period_doubling_of_the_inelastic_ball():
     # exact: √(4 + π²) = 3.72419; the bisection sees period 2 only once the alternation
     # has grown past 1e-3 within 500 transient flights, and critical slowing down near
