@@ -1,5 +1,6 @@
 # granwave — the DAG: pack → relax (once per system, seed) → vibrate (every Γ × f)
-# → analyse → aggregate → figures. Only wiring lives here; the logic is in granwave/,
+# → analyse → aggregate → figures, and the exact ball's reference for Fig. 12 beside them
+# (it needs only the config). Only wiring lives here; the logic is in granwave/,
 # decks/ and analysis/, which the tests call directly.
 import contextlib
 import sys
@@ -24,7 +25,7 @@ from granwave import runs
 from granwave.preflight import check_writable
 from granwave.yamlio import config_entries, duplicate_overrides
 from decks import stages, stop
-from analysis import figure_registry, pipeline, sweep
+from analysis import ball_reference, figure_registry, pipeline, sweep
 
 stop.watch()  # a job step notes SIGTERM and runs on: its stages then start no engine
 stop.defer_snakemake_stop()  # Snakemake's SIGTERM handler can deadlock (decks/stop.py)
@@ -204,10 +205,25 @@ rule aggregate:
         logged(log[0], sweep.aggregate, [Path(p) for p in input], *map(Path, output))
 
 
+# Fig. 12's exact ball needs only the config: a job of its own at the lowest priority, so
+# that it fills a core the engine jobs leave idle instead of holding up the figures job
+rule exact_ball:
+    output:
+        f"results/{F.EXACT_BALL}",
+    log:
+        "results/exact_ball.log",
+    params:
+        reference=lambda w: ball_reference.for_config(CFG),
+    priority: -1
+    run:
+        logged(log[0], ball_reference.write, *params.reference, Path(output[0]))
+
+
 rule figures:
     input:
         table=f"results/{F.AGGREGATE}",
         runs=[f"{run_dir(pt)}/{name}" for pt in POINTS for name in pipeline.RUN_OUTPUTS],
+        ball=[] if "fig12_tube_flights" in SKIPPED else [f"results/{F.EXACT_BALL}"],
     output:
         [report(p, category="Figures") for p in FIGURES],
     log:

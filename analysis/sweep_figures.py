@@ -15,8 +15,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 import pandas as pd  # noqa: E402
 
-from analysis import flight as fl  # noqa: E402
-from analysis import waves  # noqa: E402
+from analysis import ball_reference, waves  # noqa: E402
 from analysis.onset import amplitude_sigma  # noqa: E402
 from analysis.sweep import (  # noqa: E402
     BANDS,
@@ -27,7 +26,7 @@ from analysis.sweep import (  # noqa: E402
     onsets,
 )
 from analysis.wave_figures import draw_spectrum, spacetime  # noqa: E402
-from granwave import formats, physics  # noqa: E402
+from granwave import formats  # noqa: E402
 from granwave.runs import table_run_dir  # noqa: E402
 
 STATE_MARKERS = {"none": ("o", "0.6"), "f/2": ("s", "tab:red"), "f/4": ("D", "tab:blue"),
@@ -276,30 +275,18 @@ def _width(run: Path) -> float:
 
 def fig_tube(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> plt.Figure:
     """The narrow tube's steady flight times (from its centre of mass and the plate force,
-    analysis.flight) against Γ, beside the exact inelastic ball for e = e_pw and e = 0."""
+    analysis.flight) against Γ, beside the exact inelastic ball for e = e_pw and e = 0
+    (results/exact_ball.csv, analysis.ball_reference: the tube's own contact law)."""
     name = opts["tube_system"]
     rows = _system(table, name)
     rows = rows[rows["branch"] == "independent"]
     fig, ax = plt.subplots(figsize=(7, 4.5))
-    gammas = np.sort(rows["Gamma"].unique())
     f0 = float(rows["f"].min()) if len(rows) else 10.0
-    grid = np.round(np.arange(max(1.2, gammas.min() - 0.2 if gammas.size else 1.5),
-                              (gammas.max() if gammas.size else 5.0) + 0.21, 0.02), 3)
-    # the ball's law and g are the tube runs' own (a mean disk on the plate)
-    runs = [table_run_dir(results, name, r) for _, r in rows.iterrows()]
-    law = _params(runs[0]) if runs else {
-        "contact": {"k_n": 1.0e7, "gamma_n": 1.0e4}, "gravity": 981.0,
-        "particles": {"radius_mean": 0.1, "areal_density": 5.0}}
-    p = law["particles"]
-    e_pw = physics.restitution(law["contact"]["k_n"], law["contact"]["gamma_n"],
-                               float(physics.disk_mass(p["radius_mean"], p["areal_density"])))
-    for e, colour in ((e_pw, "0.45"), (0.0, "0.75")):
-        pts = [(g, d) for g in grid
-               for d in fl.exact_flights(float(g), e, f0, law["gravity"], 16).duration * f0]
-        if pts:
-            a = np.array(pts)
-            ax.plot(a[:, 0], a[:, 1], ".", ms=1.5, color=colour,
-                    label=f"exact ball, e = {e:.3f}")
+    exact = ball_reference.read(results / formats.EXACT_BALL)
+    for e, colour in zip(exact["e"].unique(), ("0.45", "0.75"), strict=False):
+        ball = exact[exact["e"] == e]
+        ax.plot(ball["Gamma"], ball["flight_over_T"], ".", ms=1.5, color=colour,
+                label=f"exact ball, e = {e:.3f}")
     for _, r in rows[rows["f"] == f0].iterrows():
         flights = pd.read_csv(table_run_dir(results, name, r) / formats.FLIGHTS)
         ax.plot(np.full(len(flights), r["Gamma"]), flights["flight_over_T"], "o", ms=3,

@@ -33,6 +33,8 @@ R_DELAY = "r_delay.csv"  # r against the delay of t_a after the U peak (analysis
 #: Per disk across each steady landing, by height and slope (analysis/reversal.py), and per
 #: steady landing, peak U against what could set it (analysis/impact.py).
 REVERSAL, IMPACT = "reversal.csv", "impact.csv"
+#: Fig. 12's exact-ball reference (results/; analysis/ball_reference.py writes and reads it).
+EXACT_BALL = "exact_ball.csv"
 
 # ---- the sweep's tables (results/), written by analysis.sweep.aggregate ----
 AGGREGATE = "aggregate.csv"  # one row per run

@@ -283,25 +283,45 @@ def test_a_settled_relaxation_records_its_measure(relaxed):
 
 def test_the_tube_figure_draws_the_ball_of_the_runs_own_law(tmp_path):
     """Fig. 12's exact ball uses the tube runs' contact law, not the default's (flight/T
-    against Γ is independent of g; e_pw follows k_n, gamma_n and the disk's mass)."""
+    against Γ is independent of g; e_pw follows k_n, gamma_n and the disk's mass): the
+    reference job takes the law from the tube's own vibrate parameters, and the figure
+    draws what the reference holds."""
     import matplotlib
 
     matplotlib.use("Agg")
     import pandas as pd
 
-    from analysis import sweep_figures
+    from analysis import ball_reference, sweep_figures
+    from granwave import formats
 
     table = pd.DataFrame({"system": ["tube"], "seed": [1], "Gamma": [3.0], "f": [10.0],
                           "branch": ["independent"]})
     run = tmp_path / "tube" / "seed1" / "G3_f10"
     run.mkdir(parents=True)
     pd.DataFrame({"flight_over_T": [0.5]}).to_csv(run / "flights.csv", index=False)
-    lines = {}
+    systems = {"main": {"W": 16.0, "N": 800, "Gamma": [3.0], "f": [10.0]},
+               "tube": {"W": 1.0, "N": 50, "Gamma": [3.0, 3.1], "f": [20.0, 10.0]}}
+    labels = {}
     for damping in (1.0e4, 2.0e3):
-        params = {"contact": {"k_n": 1.0e7, "gamma_n": damping}, "gravity": 981.0, "W": 1.0,
-                  "particles": {"radius_mean": 0.1, "areal_density": 5.0}}
-        (run / "params.json").write_text(json.dumps(params))
+        cfg = load_config(tiny_config(systems=systems, figures={"system": "main"},
+                                      relax={"steps": 400000}, contact={"gamma_n": damping}))
+        params, gammas = ball_reference.for_config(cfg)
+        assert (params["system"], params["f"], gammas) == ("tube", 10.0, [3.0, 3.1])
+        assert params["contact"]["gamma_n"] == damping
+        ball_reference.write(params, [3.0], tmp_path / formats.EXACT_BALL)
         fig = sweep_figures.fig_tube(tmp_path, {"tube_system": "tube"}, table)
-        lines[damping] = fig.axes[0].lines[0]
-    assert lines[1.0e4].get_label() != lines[2.0e3].get_label()  # "exact ball, e = …"
-    assert "0.080" in lines[1.0e4].get_label()
+        labels[damping] = fig.axes[0].lines[0].get_label()
+    assert labels[1.0e4] != labels[2.0e3]  # "exact ball, e = …"
+    assert "0.080" in labels[1.0e4]
+
+
+@pytest.mark.parametrize("damage", ["cut", "nan", "columns"])
+def test_a_damaged_exact_ball_reference_is_named(tmp_path, damage):
+    from analysis import ball_reference
+
+    path = tmp_path / "exact_ball.csv"
+    good = "e,Gamma,flight_over_T\n0.08,3.0,0.61\n"
+    path.write_text({"cut": "e,Gamma,flight_over_T\n", "nan": good.replace("0.61", "nan"),
+                     "columns": good.replace("flight_over_T", "flight")}[damage])
+    with pytest.raises(ValueError, match=f"{path}: not an exact-ball reference"):
+        ball_reference.read(path)
