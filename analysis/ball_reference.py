@@ -26,11 +26,11 @@ GAMMA_STEP = 0.02
 COLUMNS = ("e", "Gamma", "flight_over_T")
 
 
-def gamma_grid(gammas: list[float]) -> np.ndarray:
+def gamma_grid(gammas: list[float], step: float = GAMMA_STEP) -> np.ndarray:
     """Γ from 0.2 below the lowest swept Γ (at least 1.2, where the ball first leaves the
-    plate at Γ > 1) to 0.2 above the highest, in steps of :data:`GAMMA_STEP`."""
+    plate at Γ > 1) to 0.2 above the highest, in steps of ``step``."""
     lo, hi = min(gammas), max(gammas)
-    return np.round(np.arange(max(1.2, lo - 0.2), hi + 0.21, GAMMA_STEP), 3)
+    return np.round(np.arange(max(1.2, lo - 0.2), hi + 0.21, step), 3)
 
 
 def plate_restitution(params: dict[str, Any]) -> float:
@@ -40,14 +40,15 @@ def plate_restitution(params: dict[str, Any]) -> float:
     return physics.restitution(c["k_n"], c["gamma_n"], mass)
 
 
-def flights(params: dict[str, Any], gammas: list[float]) -> pd.DataFrame:
+def flights(params: dict[str, Any], gammas: list[float], step: float = GAMMA_STEP
+            ) -> pd.DataFrame:
     """The exact ball's steady flights (:data:`COLUMNS`) over :func:`gamma_grid` of
-    ``gammas``, for e = e_pw (:func:`plate_restitution` of ``params``, a vibrate point's
-    parameters) and for the completely inelastic ball e = 0."""
+    ``gammas`` and ``step``, for e = e_pw (:func:`plate_restitution` of ``params``, a
+    vibrate point's parameters) and for the completely inelastic ball e = 0."""
     f, g = float(params["f"]), float(params["gravity"])
     parts = []
     for e in (plate_restitution(params), 0.0):
-        for gamma in gamma_grid(gammas):
+        for gamma in gamma_grid(gammas, step):
             d = fl.exact_flights(float(gamma), e, f, g, FLIGHTS_PER_GAMMA).duration * f
             parts.append(pd.DataFrame({"e": e, "Gamma": gamma, "flight_over_T": d}))
     return pd.concat(parts, ignore_index=True)[list(COLUMNS)]

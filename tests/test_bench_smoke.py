@@ -40,6 +40,7 @@ from bench import (
     engine,
     engine_options,
     engine_workload,
+    exact_ball,
     fast_vs_default,
     job_overhead,
     landings,
@@ -77,7 +78,7 @@ ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile", "profile_time")
 #: through main(argv).
 PLANTED = ("multistability", "waves_validation", "landings", "dt_vs_seeds")
 #: Scripts that measure the repository itself (no engine): tested through main(argv).
-ON_THE_REPO = ("job_overhead",)
+ON_THE_REPO = ("job_overhead", "exact_ball")
 #: Engine benchmarks tested through main(argv), not in bench/run_all.
 DIRECT = ("engine_options", "contact_rate", "engine_workload")
 #: Scripts without a smoke mode: only imported here. slurm_single_node needs root, installs
@@ -91,7 +92,7 @@ MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifur
             "tube", "convergence", "convergence_runs", "fast_vs_default", "model_variants",
             "model_variants_runs", "job_overhead", "engine_options", "contact_rate",
             "contact_rate_phase", "engine_workload", "engine_workload_runs",
-            "engine_workload_dt", "engine_workload_dt_runs", "dt_vs_seeds")
+            "engine_workload_dt", "engine_workload_dt_runs", "dt_vs_seeds", "exact_ball")
 #: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
 PROFILE = {
     "accuracy": 0.02, "seeds": [1],
@@ -567,6 +568,15 @@ def test_job_overhead_smoke(tmp_path):
     assert set(t["variant"]) == set(job_overhead.VARIANTS) and finite(t["median_s"])
     record = json.loads((tmp_path / "job_overhead.json").read_text())
     assert record["profiles"][0]["jobs"] > 0
+
+
+def test_exact_ball_smoke(tmp_path):
+    """Both impact searches run and give the same reference (the bench exits 1 if not)."""
+    assert exact_ball.main(["--smoke", "--out", str(tmp_path)]) == 0
+    t = read_table(tmp_path, "exact_ball", {"round", "variant", "seconds", "flights"})
+    assert set(t["variant"]) == set(exact_ball.VARIANTS) and finite(t["seconds"])
+    assert t["flights"].nunique() == 1 and t["flights"].iloc[0] > 0
+    assert json.loads((tmp_path / "exact_ball.json").read_text())["identical"] is True
 
 
 def test_waves_validation_smoke(tmp_path):

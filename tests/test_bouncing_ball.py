@@ -9,6 +9,7 @@ import pytest
 
 from analysis.events import collision_intervals
 from analysis.readers import read_series
+from bench.exact_ball import whole_window_impact
 from decks import stages
 from granwave import bouncing_ball as bb
 from granwave import physics
@@ -39,26 +40,6 @@ def test_sticking_ball_leaves_when_the_plate_pulls_away_faster_than_g():
     assert abs(bb._gap(s, takeoff, 0.0, gamma)) < 1e-12
 
 
-def _whole_window_impact(phi0: float, w0: float, gamma: float) -> float:
-    """The impact search as one SCAN_POINTS-point scan per window (the form before the
-    windows were evaluated in pieces): the reference the pieces must reproduce bit for bit."""
-    from scipy.optimize import brentq
-
-    curvature = 1.0 + gamma * math.cos(phi0)
-    estimate = 2.0 * w0 / curvature if curvature > 0 else math.inf
-    h = min(0.01, 0.25 * estimate) if w0 > 0 else 0.01
-    start = h
-    while True:
-        s = start + h * np.arange(bb.SCAN_POINTS)
-        neg = np.nonzero(bb._gap(s, phi0, w0, gamma) < 0)[0]
-        if neg.size:
-            k = int(neg[0])
-            lo = s[k - 1] if k > 0 else start - h
-            return brentq(bb._gap, lo, s[k], args=(phi0, w0, gamma), xtol=1e-15,
-                          rtol=1e-15, maxiter=200)
-        start, h = s[-1] + h, 0.01
-
-
 @pytest.mark.parametrize("phi0, w0, gamma", [
     (2.3, 0.0, 2.0),        # from rest: a flight of about 4 rad, several pieces deep
     (0.5, 1e-4, 3.0),       # a chattering hop: h = 1.4e-5 rad, the root in the first piece
@@ -68,7 +49,7 @@ def _whole_window_impact(phi0: float, w0: float, gamma: float) -> float:
     (2.9, 25.0, 5.0),       # longer than one window of 4096 steps of 0.01 rad
 ])
 def test_impact_search_in_pieces_is_the_whole_window_search(phi0, w0, gamma):
-    got, want = bb._next_impact(phi0, w0, gamma), _whole_window_impact(phi0, w0, gamma)
+    got, want = bb._next_impact(phi0, w0, gamma), whole_window_impact(phi0, w0, gamma)
     assert got == want  # the same grid points, so the same bracket and root, to the bit
 
 
@@ -100,7 +81,7 @@ def test_bounce_in_pieces_is_the_whole_window_bounce(monkeypatch):
         return [i.phase for i in itertools.islice(bb.bounce(3.3, E_PW), 1500)]
 
     got = phases()
-    monkeypatch.setattr(bb, "_next_impact", _whole_window_impact)
+    monkeypatch.setattr(bb, "_next_impact", whole_window_impact)
     assert got == phases()
 
 
