@@ -175,9 +175,12 @@ class VelocityAutocorrelation:
         if len(self.buffer) > self.max_lag + 1:
             self.buffer.pop(0)
         self.rows.append(np.full(self.max_lag + 1, np.nan))
-        now, newest = self.buffer[-1], len(self.rows) - 1
-        for lag, past in enumerate(reversed(self.buffer)):
-            self.rows[newest - lag][lag] = float(np.mean(past * now))
+        newest = len(self.rows) - 1
+        # every lag in one product: row lag is the frame lag frames back. Each row's mean
+        # is the same pairwise sum as np.mean of that row alone, to the last bit
+        means = (np.array(self.buffer[::-1]) * self.buffer[-1]).mean(axis=1)
+        for lag, value in enumerate(means.tolist()):
+            self.rows[newest - lag][lag] = value
 
     def result(self, origins: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """(c(lag), number of origins averaged at each lag) for lag = 0 … max_lag frames,

@@ -101,27 +101,51 @@ class DumpError(RunFileError):
     """A dump that cannot be read as the vibrate deck writes it."""
 
 
-def _read_lines(fh: IO[bytes], n: int, path: str | Path) -> tuple[list[bytes], str]:
-    """Up to ``n`` lines, and why the file ended on the way: "" (it did not), "end" (before
-    the first), or why the text stops short: after a whole line, inside one (no newline), or
-    (gzip) where the stream stops before its end-of-stream marker (a killed engine, a cut
-    copy; the lines it cut are lost). Compressed data that cannot be decompressed (bytes
-    after the stream, a bad CRC, a corrupt block) raises :class:`DumpError`."""
-    lines: list[bytes] = []
-    try:
-        for _ in range(n):
-            line = fh.readline()
-            if not line.endswith(b"\n"):
-                if line:
-                    return [*lines, line], "its last line is cut"
-                return lines, "the text stops mid-frame" if lines else "end"
-            lines.append(line)
-    except EOFError:
-        return lines, "the gzip stream stops before its end-of-stream marker"
-    except (gzip.BadGzipFile, zlib.error) as err:
-        raise DumpError(path, f"damaged: its gzip data cannot be decompressed ({err}): bytes "
-                              f"after the end of the stream, or corrupt ones") from err
-    return lines, ""
+#: Bytes asked of the (decompressed) dump per read.
+_CHUNK = 1 << 16
+_GZIP_CUT = "the gzip stream stops before its end-of-stream marker"
+
+
+class _Lines:
+    """A dump's lines, ``n`` at a time, from large reads (``read1``): one C-level split
+    per frame instead of a Python call per line. What a read stops short at is what the
+    file holds: the data decompressed before a cut gzip stream stops are kept, those after
+    it lost, as with line-by-line reading."""
+
+    def __init__(self, fh: IO[bytes], path: str | Path):
+        self._fh, self._path, self._rest = fh, path, b""
+
+    def read(self, n: int) -> tuple[bytes, str]:
+        """Up to ``n`` lines as one bytes object (newlines kept), and why the file ended on
+        the way: "" (it did not), "end" (before the first), or why the text stops short:
+        after a whole line, inside one (no newline), or (gzip) where the stream stops
+        before its end-of-stream marker (a killed engine, a cut copy; the lines it cut are
+        lost). Compressed data that cannot be decompressed (bytes after the stream, a bad
+        CRC, a corrupt block) raises :class:`DumpError`."""
+        buf, cut = self._rest, ""
+        try:
+            while buf.count(b"\n") < n:
+                chunk = self._fh.read1(_CHUNK)
+                if not chunk:
+                    break
+                buf += chunk
+        except EOFError:
+            cut = _GZIP_CUT
+        except (gzip.BadGzipFile, zlib.error) as err:
+            raise DumpError(self._path, f"damaged: its gzip data cannot be decompressed "
+                                        f"({err}): bytes after the end of the stream, or "
+                                        f"corrupt ones") from err
+        parts = buf.split(b"\n", n)
+        if len(parts) > n:  # n whole lines, the rest kept for the next read
+            self._rest = parts[n]
+            return buf[:len(buf) - len(parts[n])], ""
+        self._rest = b""
+        whole = len(parts) - 1
+        if cut:  # the partial line after the last newline is where the stream stops
+            return buf[:len(buf) - len(parts[-1])], cut
+        if parts[-1]:
+            return buf, "its last line is cut"
+        return buf, "the text stops mid-frame" if whole else "end"
 
 
 def _after(step: int | None) -> str:
@@ -141,11 +165,13 @@ def iter_tables(path: str | Path, complete: bool = False,
     """
     opener = gzip.open if str(path).endswith(".gz") else open
     with opener(path, "rb") as fh:
+        lines = _Lines(fh, path)
         frames, last = 0, None
         while True:
-            head, ended = _read_lines(fh, 9, path)
+            text, ended = lines.read(9)
             if ended == "end":
                 return  # after a whole frame
+            head = text.split(b"\n")
             step = None
             try:
                 if head[0].strip() != b"ITEM: TIMESTEP":
@@ -156,8 +182,8 @@ def iter_tables(path: str | Path, complete: bool = False,
                 n = int(head[3])
                 box = [float(v) for ln in head[5:7] for v in ln.split()[:2]]
                 names = tuple(head[8].decode().split()[2:])
-                block, ended = _read_lines(fh, n, path)
-                table = np.array(b"".join(block).split(), dtype=float)
+                block, ended = lines.read(n)
+                table = np.array(block.split(), dtype=float)
                 if table.size != n * len(names):
                     raise DumpError(path, f"damaged: the frame at step {step} has "
                                           f"{table.size} numbers, expected {n} atoms x "

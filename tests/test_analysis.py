@@ -108,6 +108,22 @@ def test_velocity_autocorrelation_of_planted_oscillation():
     np.testing.assert_allclose(c_phase, 0.5 * np.cos(w * np.arange(11)), atol=0.03)
 
 
+@pytest.mark.parametrize("n_disks", [50, 800, 1601])
+def test_velocity_autocorrelation_is_each_pair_mean_to_the_bit(n_disks):
+    # every entry is np.mean(v(t0) v(t0 + lag)) of its two frames, exactly (the tables
+    # are compared byte for byte across changes): odd and even disk counts, a lag window
+    # longer than the frames fed at the start
+    rng = np.random.default_rng(n_disks)
+    frames = [rng.normal(size=n_disks) * rng.uniform(0.1, 3.0) for _ in range(60)]
+    acf = VelocityAutocorrelation(max_lag=25)
+    for v in frames:
+        acf.add(v)
+    for origin in (0, 10, 40):
+        for lag in (0, 1, 7, 19):
+            assert acf.rows[origin][lag] == float(np.mean(frames[origin] * frames[origin + lag]))
+    assert np.isnan(acf.rows[50][15])  # frame 65 never came
+
+
 def test_fields_are_mass_weighted():
     # two disks per bin, masses 3 and 1, v_x +1 and −1: V_x = 0.5 (a plain mean gives 0)
     x = np.array([0.1, 0.2, 1.1, 1.2])

@@ -254,3 +254,32 @@ def test_the_error_pickles():
     err = RunFileError(Path("results/x/seed1/G3_f10/series.txt"), "damaged: no rows")
     again = pickle.loads(pickle.dumps(err))
     assert str(again) == str(err) and isinstance(again, ValueError)
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 97, 1 << 16])
+def test_dump_frames_read_the_same_from_any_read_size(tmp_path, monkeypatch, chunk):
+    # the reader splits lines out of reads of any size (a frame, a line and the header
+    # all cross read boundaries when the reads are small); a frame with no atoms, too
+    import io
+
+    import numpy as np
+
+    from granwave import formats
+
+    rng = np.random.default_rng(4)
+    written = []
+    text = io.StringIO()
+    for k, n in enumerate((5, 0, 12, 3)):
+        table = np.column_stack([np.arange(1, n + 1), rng.normal(size=(n, 8))])
+        formats.write_dump_frame(text, 100 * k, [0.0, 2.0, -0.3, 3.0], formats.DUMP_COLUMNS,
+                                 table)
+        written.append((100 * k, np.array([float(f"{v:.8g}") for v in table[:, 1:].ravel()])))
+    path = tmp_path / "dump.lammpstrj.gz"
+    with gzip.open(path, "wt") as fh:
+        fh.write(text.getvalue())
+    monkeypatch.setattr(formats, "_CHUNK", chunk)
+    read = list(iter_tables(path, complete=True))
+    assert [step for step, *_ in read] == [step for step, _ in written]
+    for (_, box, names, table), (_, values) in zip(read, written, strict=True):
+        assert box == [0.0, 2.0, -0.3, 3.0] and names == formats.DUMP_COLUMNS
+        assert table[:, 1:].ravel().tobytes() == values.tobytes()
