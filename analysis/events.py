@@ -49,13 +49,43 @@ def collision_times(
     period : float
         Vibration period T (s).
     """
-    from scipy.signal import find_peaks  # here: scipy.signal costs 1.4 s to import, and
-    # every Snakemake job process parses the Snakefile, which imports this module
-
     dt = float(np.median(np.diff(t)))
-    peaks, _ = find_peaks(p, height=(1.0 + gamma) * weight,
-                          distance=max(1, int(min_separation * period / dt)))
-    return peaks
+    return find_peaks(p, (1.0 + gamma) * weight, max(1, int(min_separation * period / dt)))
+
+
+def find_peaks(x: np.ndarray, height: float, distance: int) -> np.ndarray:
+    """Indices of the local maxima of ``x`` at least ``height`` high and at least
+    ``distance`` samples apart, the highest first: scipy.signal.find_peaks(x, height=,
+    distance=), step for step (tests/test_events.py checks the two agree). scipy.signal
+    costs about 2 s of CPU to import, in every analysis job's process.
+
+    A maximum is a run of equal values with a lower neighbour on each side (not at either
+    end of ``x``), at the run's middle sample (rounded down). Going through the maxima by
+    height, from the highest (ties in np.argsort's order, as scipy's), each one still kept
+    removes every other within ``distance`` samples of it.
+    """
+    x = np.ascontiguousarray(x, dtype=float)
+    starts = np.concatenate(([0], np.flatnonzero(x[1:] != x[:-1]) + 1))
+    ends = np.concatenate((starts[1:] - 1, [x.size - 1]))
+    inner = (starts > 0) & (ends < x.size - 1)
+    starts, ends = starts[inner], ends[inner]
+    maxima = (x[starts - 1] < x[starts]) & (x[ends + 1] < x[ends])
+    peaks = (starts[maxima] + ends[maxima]) // 2
+    peaks = peaks[x[peaks] >= height]
+    keep = np.ones(peaks.size, dtype=bool)
+    at = peaks.tolist()
+    for j in np.argsort(x[peaks])[::-1].tolist():
+        if not keep[j]:
+            continue
+        k = j - 1
+        while k >= 0 and at[j] - at[k] < distance:
+            keep[k] = False
+            k -= 1
+        k = j + 1
+        while k < len(at) and at[k] - at[j] < distance:
+            keep[k] = False
+            k += 1
+    return peaks[keep]
 
 
 def collisions(

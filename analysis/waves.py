@@ -250,6 +250,18 @@ def _pattern(cube: np.ndarray) -> np.ndarray:
     return cube - cube.mean(axis=2, keepdims=True)
 
 
+def running_max(a: np.ndarray, h: int) -> np.ndarray:
+    """The maximum of each row of ``a`` over the columns within ``h`` of each column (the
+    window cut at the row's ends). scipy.ndimage.maximum_filter1d(a, 2h + 1, axis=1,
+    mode="mirror"), which this replaces, gives exactly the same: the mirrored values at an
+    end are values of the window's own side (tests/test_events.py), and a maximum has no
+    rounding. Without scipy.ndimage's import in every analysis job."""
+    from numpy.lib.stride_tricks import sliding_window_view
+
+    padded = np.pad(np.asarray(a, dtype=float), ((0, 0), (h, h)), mode="edge")
+    return sliding_window_view(padded, 2 * h + 1, axis=1).max(axis=-1)
+
+
 def half_width(k: int) -> int:
     """Half-width in bins of every band and window: ⌊BAND·K⌋, at least one bin."""
     return max(1, int(np.floor(BAND * k + 1e-9)))
@@ -451,10 +463,8 @@ def field_order(spectrum: FoldedSpectrum) -> FieldOrder:
     # within its own band (±h; the order is even about ε = 0 and 1/2), so that neither the
     # tail of the static band nor noise red in time, which fall off monotonically, nor a
     # fluctuation on their slope passes for a line
-    from scipy.ndimage import maximum_filter1d  # here: a slow import the Snakefile skips
-
     h = half_width(k)
-    local = maximum_filter1d(order, size=2 * h + 1, axis=1, mode="mirror")
+    local = running_max(order, h)
     peaks = np.where((order >= local) & (eps >= 2 * BAND)[None, :], order, 0.0)
     i, j = np.unravel_index(int(peaks.argmax()), peaks.shape)
     i, j = int(i), int(j)
