@@ -31,6 +31,7 @@ import yaml
 
 from analysis import pipeline, sweep
 from bench import (
+    analysis_ab,
     analysis_speed,
     bifurcation,
     contact_rate,
@@ -80,7 +81,7 @@ PLANTED = ("multistability", "waves_validation", "landings", "dt_vs_seeds")
 #: Scripts that measure the repository itself (no engine): tested through main(argv).
 ON_THE_REPO = ("job_overhead", "exact_ball")
 #: Engine benchmarks tested through main(argv), not in bench/run_all.
-DIRECT = ("engine_options", "contact_rate", "engine_workload")
+DIRECT = ("engine_options", "contact_rate", "engine_workload", "analysis_ab")
 #: Scripts without a smoke mode: only imported here. slurm_single_node needs root, installs
 #: Debian packages and starts the SLURM, munge and MariaDB daemons (about 12 min a run).
 NO_SMOKE: tuple[str, ...] = ("slurm_single_node",)
@@ -92,7 +93,7 @@ MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifur
             "tube", "convergence", "convergence_runs", "fast_vs_default", "model_variants",
             "model_variants_runs", "job_overhead", "engine_options", "contact_rate",
             "contact_rate_phase", "engine_workload", "engine_workload_runs",
-            "engine_workload_dt", "engine_workload_dt_runs", "dt_vs_seeds", "exact_ball")
+            "engine_workload_dt", "engine_workload_dt_runs", "dt_vs_seeds", "exact_ball", "analysis_ab")
 #: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
 PROFILE = {
     "accuracy": 0.02, "seeds": [1],
@@ -568,6 +569,15 @@ def test_job_overhead_smoke(tmp_path):
     assert set(t["variant"]) == set(job_overhead.VARIANTS) and finite(t["median_s"])
     record = json.loads((tmp_path / "job_overhead.json").read_text())
     assert record["profiles"][0]["jobs"] > 0
+
+
+def test_analysis_ab_smoke(tmp_path):
+    """A run analysed by this checkout and by HEAD's worktree, each in its own process."""
+    assert analysis_ab.main(["--smoke", "--out", str(tmp_path)]) == 0
+    t = read_table(tmp_path, "analysis_ab", {"round", "run", "code", "wall_s", "cpu_s"})
+    assert set(t["code"]) == {"this", "HEAD"} and finite(t[["wall_s", "cpu_s"]])
+    assert json.loads((tmp_path / "analysis_ab.json").read_text())["differ"] == {
+        t["run"].iloc[0]: []}
 
 
 def test_exact_ball_smoke(tmp_path):
