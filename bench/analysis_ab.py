@@ -7,9 +7,9 @@ worktree, whose code the process imports (its working directory comes first on s
 Rounds alternate the two, the order reversed every other round, so that a drift in the
 machine's load moves both alike; the process's CPU time (user + system) is recorded beside
 the wall time. Every output file of every run is compared byte for byte between the two:
-a speed change must not change a number. Writes results/analysis_ab.{csv,json,md}.
+a speed change must not change a number. Writes results/<name>.{csv,json,md} (default analysis_ab).
 
-    .venv/bin/python bench/analysis_ab.py --against REV --config CONFIG RUN [RUN ...]
+    .venv/bin/python bench/analysis_ab.py --against REV --config CONFIG [--name NAME] RUN …
     .venv/bin/python bench/analysis_ab.py --smoke --out DIR    # a 30-disk run, HEAD
 """
 
@@ -131,6 +131,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--config", type=Path, default=ROOT / "config.yaml",
                         help="the profile whose analysis options the runs were analysed with")
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--name", default="analysis_ab", help="the results' file stem")
     args = parser.parse_args(argv)
     out = output_dir(args)
     with tempfile.TemporaryDirectory() as tmp:
@@ -148,7 +149,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         table, diffs = compare(args.against, opts, runs, rounds, tmp)
     config = "the smoke scene" if args.smoke else args.config
     text = summary(table, diffs, args.against, config, rounds)
-    write_results("analysis_ab", table, text, {"against": args.against, "differ": diffs},
+    write_results(args.name, table, text, {"against": args.against, "differ": diffs},
                   out=out)
     print(text)
     return 0 if all(not d for d in diffs.values()) else 1
