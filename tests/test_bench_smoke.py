@@ -93,7 +93,8 @@ MEASURED = ("engine", "engine_instructions", "analysis_speed", "savings", "bifur
             "tube", "convergence", "convergence_runs", "fast_vs_default", "model_variants",
             "model_variants_runs", "job_overhead", "engine_options", "contact_rate",
             "contact_rate_phase", "engine_workload", "engine_workload_runs",
-            "engine_workload_dt", "engine_workload_dt_runs", "dt_vs_seeds", "exact_ball", "analysis_ab")
+            "engine_workload_dt", "engine_workload_dt_runs", "dt_vs_seeds", "exact_ball",
+            "analysis_ab")
 #: The tiny profile: one 30-disk pile, Γ = 2 and 3, 6 periods at dt = 2e-6 s.
 PROFILE = {
     "accuracy": 0.02, "seeds": [1],
