@@ -62,7 +62,7 @@ from bench.common import (  # noqa: E402
     write_results,
 )
 from decks import stages  # noqa: E402
-from decks.engine import engine_command, engine_env, parse_log  # noqa: E402
+from decks.engine import engine_command, engine_env, mpi_session, parse_log  # noqa: E402
 from decks.render import render  # noqa: E402
 from granwave import engines  # noqa: E402
 from granwave.plan import Point, vibrate_params  # noqa: E402
@@ -293,8 +293,9 @@ def run_deck(deck: str, engine: str, how: str, workdir: Path,
     cmd += ["-in", "in.deck", "-log", "log", "-screen", "none"]
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=False,
-                          env=env)
+    with mpi_session(env) as env:
+        proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=False,
+                              env=env)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     text = (workdir / "log").read_text(errors="replace") if (workdir / "log").exists() else ""
@@ -384,8 +385,9 @@ def instructions(deck: str, engine: str, workdir: Path) -> int:
     cmd, env = launch(engine, "stage")
     cmd = ["valgrind", "--tool=callgrind", "--callgrind-out-file=cg.out", *cmd,
            "-in", "in.deck", "-log", "log", "-screen", "none"]
-    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=True,
-                          env=env)
+    with mpi_session(env) as env:
+        proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, check=True,
+                              env=env)
     return int(re.search(r"Collected : (\d+)", proc.stderr).group(1))
 
 

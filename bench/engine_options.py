@@ -91,7 +91,7 @@ from bench.engine import (  # noqa: E402
     substitute,
 )
 from decks import stages  # noqa: E402
-from decks.engine import engine_command, engine_env  # noqa: E402
+from decks.engine import engine_command, engine_env, mpi_session  # noqa: E402
 from decks.render import render  # noqa: E402
 from granwave import engines  # noqa: E402
 from granwave.formats import SERIES_COLUMNS  # noqa: E402
@@ -321,8 +321,9 @@ def parts(variant: str) -> list[str]:
 def lmp_styles() -> dict[str, set[str]]:
     """The wheel's styles from ``lmp -h``: {"pair": {...}, "fix": {...}, ...}."""
     cmd, env = engine_command("lammps", 1), engine_env("lammps")
-    text = subprocess.run([*cmd, "-h"], capture_output=True, text=True, check=True,
-                          env=env).stdout
+    with mpi_session(env) as env:
+        text = subprocess.run([*cmd, "-h"], capture_output=True, text=True, check=True,
+                              env=env).stdout
     out: dict[str, set[str]] = {}
     kind = None
     for line in text.splitlines():
@@ -424,8 +425,10 @@ def check_run(deck: str, workdir: Path) -> dict[str, Any]:
     deck = insert_before(deck, "thermo_style", "info            fixes out log")
     (workdir / "in.deck").write_text(deck)
     cmd, env = launch("lammps", "stage")
-    proc = subprocess.run([*cmd, "-in", "in.deck", "-log", "log", "-screen", "none"],
-                          cwd=workdir, capture_output=True, text=True, check=False, env=env)
+    with mpi_session(env) as env:
+        proc = subprocess.run([*cmd, "-in", "in.deck", "-log", "log", "-screen", "none"],
+                              cwd=workdir, capture_output=True, text=True, check=False,
+                              env=env)
     log = (workdir / "log").read_text(errors="replace") if (workdir / "log").exists() else ""
     errors = [ln.strip() for ln in log.splitlines() if ln.startswith("ERROR")]
     warnings = sorted({ln.strip() for ln in log.splitlines() if ln.startswith("WARNING")})

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib.metadata
 import importlib.util
@@ -13,6 +14,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -127,6 +129,16 @@ def engine_env(engine: str) -> dict[str, str]:
     return env
 
 
+@contextlib.contextmanager
+def mpi_session(env: dict[str, str]) -> Iterator[dict[str, str]]:
+    """``env`` with Open MPI's session files in a temporary folder of one engine run's own:
+    isolated singletons all name theirs /tmp/ompi.<host>.<uid>/jf.0, and one that ends
+    removes that folder under another starting beside it (MPI_Init fails; MPICH ignores
+    the variable). Every engine start goes through this, the benchmarks' too."""
+    with tempfile.TemporaryDirectory(prefix="granwave-mpi-") as mpi:
+        yield {**env, "OMPI_MCA_orte_tmpdir_base": mpi}
+
+
 _LOOP = re.compile(r"^Loop time of (\S+) on \d+ procs for (\d+) steps with (\d+) atoms", re.M)
 
 
@@ -231,12 +243,9 @@ def run_engine(
     if number := stop.requested():  # a job step that took note of a stop starts no engine
         raise interrupted(f"stopped by {signal_name(number)} before the engine started")
     try:
-        # Open MPI's session files in a folder of this run's own: isolated singletons all
-        # name theirs /tmp/ompi.<host>.<uid>/jf.0, and one that ends removes that folder
-        # under another starting beside it (MPI_Init fails; MPICH ignores the variable)
-        with stdout.open("w") as out, tempfile.TemporaryDirectory(prefix="granwave-mpi-") as mpi:
+        with stdout.open("w") as out, mpi_session(engine_env(engine)) as env:
             proc = subprocess.Popen(cmd, cwd=workdir, stdout=out, stderr=subprocess.STDOUT,
-                                    env={**engine_env(engine), "OMPI_MCA_orte_tmpdir_base": mpi})
+                                    env=env)
             _wait(proc)
     except KeyboardInterrupt:  # _wait has already stopped the engine
         raise interrupted("Ctrl-C") from None
