@@ -122,6 +122,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 #: Fewer x bins than this let noise pass for a wave (see the module docstring).
 MIN_BINS = 8
@@ -256,8 +257,6 @@ def running_max(a: np.ndarray, h: int) -> np.ndarray:
     mode="mirror"), which this replaces, gives exactly the same: the mirrored values at an
     end are values of the window's own side (tests/test_events.py), and a maximum has no
     rounding. Without scipy.ndimage's import in every analysis job."""
-    from numpy.lib.stride_tricks import sliding_window_view
-
     padded = np.pad(np.asarray(a, dtype=float), ((0, 0), (h, h)), mode="edge")
     return sliding_window_view(padded, 2 * h + 1, axis=1).max(axis=-1)
 

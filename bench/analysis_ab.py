@@ -81,6 +81,7 @@ def compare(against: str, opts: dict, runs: list[Path], rounds: int, tmp: Path
     subprocess.run(["git", "worktree", "add", "--detach", "--quiet", str(tree), against],
                    cwd=ROOT, check=True)
     codes = {"this": ROOT, against: tree}
+    opts_json = json.dumps(opts)
     rows, diffs = [], {}
     try:
         for r in range(rounds):
@@ -88,8 +89,8 @@ def compare(against: str, opts: dict, runs: list[Path], rounds: int, tmp: Path
             for run in runs:
                 copies = {}
                 for label in order:
-                    wall, cpu, copies[label] = analyse_in(codes[label], json.dumps(opts),
-                                                          run, tmp / label)
+                    wall, cpu, copies[label] = analyse_in(codes[label], opts_json, run,
+                                                          tmp / label)
                     rows.append({"round": r, "run": str(run), "code": label,
                                  "wall_s": wall, "cpu_s": cpu})
                 diffs[str(run)] = differing(copies["this"], copies[against])
@@ -97,6 +98,11 @@ def compare(against: str, opts: dict, runs: list[Path], rounds: int, tmp: Path
         subprocess.run(["git", "worktree", "remove", "--force", str(tree)], cwd=ROOT,
                        check=False)
     return pd.DataFrame(rows), diffs
+
+
+def identical(diffs: dict[str, list[str]]) -> bool:
+    """Whether no output of any run differs between the two codes."""
+    return all(not d for d in diffs.values())
 
 
 def summary(table: pd.DataFrame, diffs: dict[str, list[str]], against: str,
@@ -114,12 +120,11 @@ def summary(table: pd.DataFrame, diffs: dict[str, list[str]], against: str,
         lines.append(f"| {code} | {sel['wall_s'].median():.2f} | {sel['cpu_s'].median():.2f} |")
     ratio_wall = per["wall_s"][against] / per["wall_s"]["this"]
     ratio_cpu = per["cpu_s"][against] / per["cpu_s"]["this"]
-    same = all(not d for d in diffs.values())
     lines += ["", f"Speed-up ({against} over this, per run and round): wall median "
               f"{ratio_wall.median():.2f} ({ratio_wall.min():.2f}–{ratio_wall.max():.2f}), "
               f"CPU median {ratio_cpu.median():.2f} ({ratio_cpu.min():.2f}–"
               f"{ratio_cpu.max():.2f}).", "",
-              "Outputs: " + ("every output of every run byte-identical." if same else
+              "Outputs: " + ("every output of every run byte-identical." if identical(diffs) else
                              "DIFFER: " + json.dumps(diffs))]
     return "\n".join(lines)
 
@@ -152,7 +157,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     write_results(args.name, table, text, {"against": args.against, "differ": diffs},
                   out=out)
     print(text)
-    return 0 if all(not d for d in diffs.values()) else 1
+    return 0 if identical(diffs) else 1
 
 
 if __name__ == "__main__":

@@ -15,7 +15,7 @@ results/exact_ball.{csv,json,md}.
 
     .venv/bin/python bench/exact_ball.py                      # config/fast.yaml, ~6 min
     .venv/bin/python bench/exact_ball.py --config config.yaml --rounds 3
-    .venv/bin/python bench/exact_ball.py --smoke --out DIR    # two Γ, seconds
+    .venv/bin/python bench/exact_ball.py --smoke --out DIR    # Γ in steps of 1, seconds
 """
 
 from __future__ import annotations
