@@ -2,13 +2,13 @@
 and over each half (issue 17, item 10).
 
 Reads a finished run of config/multistability.yaml (the main scene at Γ = 5–6.5, f = 10 Hz,
-three seeds, 120 periods) and classifies every run's steady snapshots three times: all of
+three seeds, 100 periods) and classifies every run's steady snapshots three times: all of
 them, the first half and the second half (each ≥ 28 periods, the classifier's least). A
 state that differs between seeds while each seed's halves agree is a property of the pile
 (multistable, or a long-lived state); halves that differ within one seed say that 60
 periods cannot decide it (a state that comes and goes, or a pattern at the threshold)::
 
-    snakemake --cores 2 --configfile config/multistability.yaml   # in a clone: ~40 min
+    snakemake --cores 2 --configfile config/multistability.yaml   # in a clone: 48 min (README)
     .venv/bin/python bench/multistability.py /path/to/clone/results
 
 ``--smoke`` runs the same code on planted fields (seconds).

@@ -51,6 +51,7 @@ from bench import (
     reanalyse_profile,
     savings,
     scaling,
+    table_diff,
     timestep,
     tube,
     waves_runs,
@@ -77,7 +78,7 @@ ON_LIGGGHTS = ("engine", "cross_engine")
 ON_A_PROFILE = ("fast_vs_default", "reanalyse_profile", "profile_time")
 #: Scripts that read a finished profile and whose --smoke plants their own input: tested
 #: through main(argv).
-PLANTED = ("multistability", "waves_validation", "landings", "dt_vs_seeds")
+PLANTED = ("multistability", "waves_validation", "landings", "dt_vs_seeds", "table_diff")
 #: Scripts that measure the repository itself (no engine): tested through main(argv).
 ON_THE_REPO = ("job_overhead", "exact_ball")
 #: Engine benchmarks tested through main(argv), not in bench/run_all.
@@ -476,6 +477,27 @@ def test_multistability_smoke(tmp_path):
     t = read_table(tmp_path, "multistability", {"Gamma", "seed", "part", "periods", "state"})
     assert set(t["part"]) == set(multistability.PARTS) and set(t["seed"]) == {1, 2}
     assert finite(t["periods"])
+
+
+def test_table_diff_smoke(tmp_path):
+    """Its planted tables (rows in another order) differ in three values: a label, a
+    relative 1e-3 and one ulp, each found in its own column and sized."""
+    assert table_diff.main(["--smoke", "--out", str(tmp_path)]) == 1
+    t = read_table(tmp_path, "table_diff", {"column", "values", "differ", "max_ulps"})
+    t = t.set_index("column")
+    assert t["differ"].to_dict() == {"Gamma": 0, "seed": 0, "amplitude": 1, "state": 1,
+                                     "line": 1}
+    assert t.loc["line", "max_ulps"] == 1 and t.loc["amplitude", "max_rel"] == pytest.approx(
+        1e-3, rel=1e-3)
+
+
+def test_table_diff_refuses_unlike_tables():
+    a, _ = table_diff._planted()
+    with pytest.raises(ValueError, match="columns differ"):
+        table_diff.compare(a, a.drop(columns="state"))
+    with pytest.raises(ValueError, match="one table only"):
+        table_diff.compare(a, a.iloc[:2], key=("Gamma",))
+    assert table_diff.compare(a, a.copy())["differ"].sum() == 0
 
 
 def test_landings_smoke(tmp_path):
