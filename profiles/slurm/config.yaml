@@ -1,5 +1,5 @@
 # granwave on a SLURM cluster: snakemake --profile profiles/slurm
-# Needs the optional extra:  .venv/bin/pip install -e ".[slurm]"
+# Needs the optional extra:  .venv/bin/pip install -c constraints.txt -e ".[slurm]"
 # Each job's runtime, memory and MPI tasks come from the config's `resources` section
 # (granwave/schema.yaml), not from here; set your account and partition below, or give
 # them on the command line: --default-resources slurm_account=A slurm_partition=P
