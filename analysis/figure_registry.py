@@ -99,7 +99,9 @@ def draw_all(table_csv: Path, results: Path, out: Path, opts: dict[str, Any],
     """Draw every figure of :data:`FIGURES` into ``out``, except those of ``skip``."""
     import pandas as pd
 
-    table = pd.read_csv(table_csv)
+    # copy(): pandas 3 reads a CSV into one block per column, and each column the figures
+    # add to such a frame draws a PerformanceWarning ("highly fragmented") into the log
+    table = pd.read_csv(table_csv).copy()
     for stem in FIGURES:
         if stem not in (skip or {}):
             _save(drawer(stem)(results, opts, table), out, stem)

@@ -205,7 +205,8 @@ def fig_dispersion(results: Path, opts: dict[str, Any], table: pd.DataFrame) -> 
     ax.set_xlabel("f √(H/g)")
     ax.set_ylabel("λ / H")
     ax.set_title("Dispersion of the surface waves", fontsize=10)
-    ax.legend(frameon=False, fontsize=8)
+    if ax.get_legend_handles_labels()[0]:  # none without a run in a wave state
+        ax.legend(frameon=False, fontsize=8)
     return fig
 
 

@@ -1,4 +1,4 @@
-# granwave — the paper's main scene in under 4 minutes on 2 cores: Γ = 2, 3, 4 on the main
+# granwave — the paper's main scene, quickly: Γ = 2, 3, 4 on the main
 # system (the three Γ whose seed-to-seed spread bench/convergence.py measures) and the
 # narrow tube, at the largest timestep of the measured accuracy front within 2 %
 # (bench/results/timestep.md: dt = 2e-6 s, 3.3x faster than the paper's 5e-7; e_pp, e_pw,
@@ -8,8 +8,9 @@
 # detector measured at these Γ on the default profile's 60-period runs: on a 40-period run
 # it searches only the first 20 and cut Γ = 2 at 8 T, where the f/2 pattern still builds
 # up (bench/results/convergence.md shows the same at 30 periods). 16 + 28: the wave
-# classifier's 28 steady periods. LAMMPS: 1.34x faster than LIGGGHTS on this pile
-# (bench/results/engine.md).
+# classifier's 28 steady periods. LAMMPS: 1.07x faster than LIGGGHTS on whole points of this pile
+# (bench/results/engine_workload.md). On 2 cores about 4 min of Snakemake time where the engine runs
+# this pile at 3e4 steps/s; 8.2 min at 1.18e4 (README, How long it takes).
 #   snakemake --cores 2 --configfile config/fast.yaml
 accuracy: 0.02
 

@@ -102,6 +102,9 @@ def test_quick_profile_end_to_end(quick_run):
                  "dump.lammpstrj.gz", "summary.json", "observables.json", "U_p.csv"):
         assert (run / name).stat().st_size > 0, name
     assert assert_figures_drawn(quick_run, ("png", "pdf")) == {"fig15_contact_rate"}
+    # a clean log: pandas 3's one-block-per-column frames once filled it with
+    # PerformanceWarnings (figure_registry.draw_all consolidates the table it reads)
+    assert "Warning" not in (quick_run / "figures" / "figures.log").read_text()
     corr = pd.read_csv(quick_run / "results" / "correlations.csv")
     assert len(pd.read_csv(quick_run / "results" / "ensemble.csv")) == 3
     assert set(corr["system"]) == {"main"}  # the tube's 2–3 bins give no fields
