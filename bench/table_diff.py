@@ -122,7 +122,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     else:
         if args.first is None or args.second is None:
             parser.error("give two tables (or --smoke)")
-        a, b = pd.read_csv(args.first), pd.read_csv(args.second)
+        # copy(): one block per dtype (pandas 3 reads one per column, and re-indexing
+        # such a wide table warns of fragmentation)
+        a, b = pd.read_csv(args.first).copy(), pd.read_csv(args.second).copy()
         first, second = str(args.first), str(args.second)
         key = tuple(k for k in args.key.split(",") if k)
     table = compare(a, b, key)
