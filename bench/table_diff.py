@@ -44,10 +44,11 @@ def _aligned(a: pd.DataFrame, b: pd.DataFrame, key: Sequence[str]
     for name, t in (("first", ia), ("second", ib)):
         if t.index.has_duplicates:
             raise ValueError(f"the key {list(key)} repeats in the {name} table")
-    if set(ia.index) != set(ib.index):
+    if only := set(ia.index) ^ set(ib.index):
         raise ValueError(f"rows of the key {list(key)} in one table only: "
-                         f"{sorted(set(ia.index) ^ set(ib.index), key=str)[:5]}")
-    return ia.sort_index().reset_index(), ib.loc[ia.sort_index().index].reset_index()
+                         f"{sorted(only, key=str)[:5]}")
+    ia = ia.sort_index()
+    return ia.reset_index(), ib.loc[ia.index].reset_index()
 
 
 def _numeric(u: np.ndarray, v: np.ndarray) -> dict[str, float]:
