@@ -154,12 +154,8 @@ def _atom(table: np.ndarray, row: int) -> str:
     return f"atom id {table[row, _COL['id']]:.0f}"
 
 
-def check_frame(path: Path, k: int, step: int, box: list[float], table: np.ndarray,
-                ids: np.ndarray | None, exp: Expected) -> np.ndarray:
-    """Refuse frame ``k`` (0-based) of a dump if it is off the step grid, has other atoms
-    than the first frame's (``ids``, None for the first) or holds non-finite or impossible
-    numbers. Returns the frame's sorted atom ids."""
-    at = f"the frame at step {step}"
+def _check_grid(path: Path, at: str, k: int, step: int, exp: Expected) -> None:
+    """Frame ``k`` (0-based) on the run's dump grid and within its steps."""
     if exp.dump_every:
         want = k * exp.dump_every
         if step != want:
@@ -169,9 +165,10 @@ def check_frame(path: Path, k: int, step: int, box: list[float], table: np.ndarr
     if exp.steps is not None and step > exp.steps:
         raise RunFileError(path, f"{at} is past the run's last step {exp.steps} "
                                  f"(params.json steps)")
-    if exp.atoms is not None and len(table) != exp.atoms:
-        raise RunFileError(path, f"{at} has {len(table)} atoms, expected N = {exp.atoms} "
-                                 f"(params.json)")
+
+
+def _check_finite(path: Path, at: str, box: list[float], table: np.ndarray) -> None:
+    """Every bound of the box and every number of the table finite."""
     if not np.isfinite(box).all():
         raise RunFileError(path, f"{at} has the box {box}, expected finite bounds")
     bad = ~np.isfinite(table)
@@ -180,6 +177,11 @@ def check_frame(path: Path, k: int, step: int, box: list[float], table: np.ndarr
         who = _atom(table, row) if col else f"atom in row {row + 1}"
         raise RunFileError(path, f"{at}: {who} has {DUMP_COLUMNS[col]} = {table[row, col]}, "
                                  f"expected a finite number")
+
+
+def _check_ids(path: Path, at: str, table: np.ndarray, ids: np.ndarray | None) -> np.ndarray:
+    """The frame's sorted atom ids: each once in the first frame (``ids`` None), the first
+    frame's in every later one."""
     order = table[:, _COL["id"]]  # the deck dumps sorted by id: then no sort is needed
     if ids is None or not np.array_equal(order, ids):
         order = np.sort(order)
@@ -200,6 +202,12 @@ def check_frame(path: Path, k: int, step: int, box: list[float], table: np.ndarr
             found.append("repeats an atom id")
         raise RunFileError(path, f"{at} {' and '.join(found)}, expected the first frame's "
                                  f"{len(ids)} atoms")
+    return order
+
+
+def _check_motion(path: Path, at: str, box: list[float], table: np.ndarray,
+                  exp: Expected) -> None:
+    """The box as wide as W, no disk faster than the run's bound, every disk in the box."""
     if exp.width is not None and abs((box[1] - box[0]) - exp.width) > ROUNDING * exp.width:
         raise RunFileError(path, f"{at} has a box {box[1] - box[0]:.8g} cm wide (x from "
                                  f"{box[0]:.8g} to {box[1]:.8g}), expected W = {exp.width:g} "
@@ -219,6 +227,10 @@ def check_frame(path: Path, k: int, step: int, box: list[float], table: np.ndarr
             raise RunFileError(path, f"{at}: {_atom(table, row)} has {name} = "
                                      f"{pos[row]:.8g} cm, outside the frame's box ({lo:.8g} "
                                      f"to {hi:.8g} cm, give or take {exp.margin:.4g} cm)")
+
+
+def _check_disks(path: Path, at: str, table: np.ndarray, exp: Expected) -> None:
+    """Every radius within the run's range and every mass the disk's areal density's."""
     radius, mass = table[:, _COL["radius"]], table[:, _COL["mass"]]
     r_min, r_max = exp.radius if exp.radius is not None else (0.0, np.inf)
     lo, hi = max(r_min * (1 - ROUNDING), np.nextafter(0.0, 1.0)), r_max * (1 + ROUNDING)
@@ -237,11 +249,26 @@ def check_frame(path: Path, k: int, step: int, box: list[float], table: np.ndarr
                                      f"expected areal_density x pi radius^2 = "
                                      f"{want[row]:.8g} g (areal_density = "
                                      f"{exp.areal_density:g} g/cm^2, params.json)")
-    else:
-        if not mass.min() > 0:
-            row = int(np.flatnonzero(~(mass > 0))[0])
-            raise RunFileError(path, f"{at}: {_atom(table, row)} has mass {mass[row]:.8g} g, "
-                                     f"expected a positive mass")
+    elif not mass.min() > 0:
+        row = int(np.flatnonzero(~(mass > 0))[0])
+        raise RunFileError(path, f"{at}: {_atom(table, row)} has mass {mass[row]:.8g} g, "
+                                 f"expected a positive mass")
+
+
+def check_frame(path: Path, k: int, step: int, box: list[float], table: np.ndarray,
+                ids: np.ndarray | None, exp: Expected) -> np.ndarray:
+    """Refuse frame ``k`` (0-based) of a dump if it is off the step grid, has other atoms
+    than the first frame's (``ids``, None for the first) or holds non-finite or impossible
+    numbers. Returns the frame's sorted atom ids."""
+    at = f"the frame at step {step}"
+    _check_grid(path, at, k, step, exp)
+    if exp.atoms is not None and len(table) != exp.atoms:
+        raise RunFileError(path, f"{at} has {len(table)} atoms, expected N = {exp.atoms} "
+                                 f"(params.json)")
+    _check_finite(path, at, box, table)
+    order = _check_ids(path, at, table, ids)
+    _check_motion(path, at, box, table, exp)
+    _check_disks(path, at, table, exp)
     return order
 
 
