@@ -27,12 +27,13 @@ Otherwise the row keeps the fit (``fit_gamma_c``) and says why not (:func:`onset
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
 from analysis.fields import FIELD_NAMES
-from analysis.onset import amplitude_sigma, fit_onset
+from analysis.onset import OnsetFit, amplitude_sigma, fit_onset
 from analysis.tau_steps import tau_steps
 from analysis.waves import BLOCK_PERIODS
 from granwave.formats import read_json
@@ -116,7 +117,7 @@ def amplitude_blocks(runs: pd.DataFrame) -> np.ndarray | None:
     return None
 
 
-def _onset_fit(g: pd.DataFrame, band: str, peak: float, replicates: int = 400):
+def _onset_fit(g: pd.DataFrame, band: str, peak: float, replicates: int = 400) -> OnsetFit:
     """:func:`fit_onset` of ``band`` on the runs ``g`` up to Γ = ``peak``, σ(A) =
     spread/√blocks; a flat-layer run without a usable spread gets the median σ(A) of the
     fitted runs not showing the band (the noise of a layer without the pattern), else
@@ -143,58 +144,52 @@ def _seed_scatter(g: pd.DataFrame, band: str, peak: float) -> float:
     return float(np.std(each, ddof=1)) if len(each) >= 2 else np.nan
 
 
-def onsets(table: pd.DataFrame) -> pd.DataFrame:
-    """One row per (system, branch, f, band): the fitted Γ_c ± its error, or NaN with the
-    reason where the sweep cannot place it; and the state boundary as the Γ grid
-    brackets it (:func:`state_bracket`).
+def _band_fit(runs: pd.DataFrame, system: str, branch: str, f: float,
+              band: str) -> dict[str, Any]:
+    """One branch's onset fit of ``band``: ``{"row": the onset row so far, "fit": the
+    :func:`_onset_fit` or None}``, with the reason in the row where there is no fit."""
+    col = BANDS[band][0]
+    first, below, mid = state_bracket(runs, band)
+    row = {"system": system, "branch": branch, "f": f, "band": band,
+           "gamma_c": np.nan, "gamma_c_err": np.nan, "bracketed": False,
+           "points": 0, "gamma_max": np.nan, "slope": np.nan,
+           "background": np.nan, "state_from": first, "state_below": below,
+           "state_gamma": mid, "reason": "", "fit_gamma_c": np.nan,
+           "fit_gamma_c_err": np.nan, "error_from": "", "err_bootstrap": np.nan,
+           "err_seeds": np.nan, "err_branches": np.nan, "state_runs": 0,
+           "chi2_red": np.nan, "floored": 0}
+    entry: dict[str, Any] = {"row": row, "fit": None}
+    if col not in runs or not np.isfinite(runs[col]).any():
+        row["reason"] = "no wave amplitudes (runs undetermined)"
+        return entry
+    g = band_runs(runs, band)
+    shows = _shows(g, band)
+    peaks = g[shows].groupby("Gamma")[col].mean().dropna()
+    if not len(peaks):
+        row["reason"] = (f"no {band} amplitude among the runs in the {band} state"
+                         if shows.any() else f"no run in the {band} state")
+        return entry
+    peak = float(peaks.idxmax())
+    row["gamma_max"] = peak
+    try:
+        fit = _onset_fit(g, band, peak)
+    except ValueError as exc:
+        row["reason"] = str(exc)
+        return entry
+    entry["fit"] = fit
+    above = (g["Gamma"] > fit.gamma_c) & (g["Gamma"] <= peak) & shows
+    row.update({"fit_gamma_c": fit.gamma_c, "fit_gamma_c_err": fit.gamma_c_err,
+                "err_bootstrap": fit.gamma_c_err,
+                "err_seeds": _seed_scatter(g, band, peak), "points": fit.points,
+                "slope": fit.slope, "background": fit.background,
+                "state_runs": int(above.sum()), "chi2_red": fit.chi2_red,
+                "floored": fit.floored})
+    return entry
 
-    The error is the largest of the bootstrap's, the scatter between per-seed fits and
-    that between the branches of the same (system, f, band) whose grid brackets agree (the
-    grid sees no hysteresis there, so their fits measure one onset); ``error_from`` names
-    it. Γ_c is reported only where it lies within :data:`BRACKET_SIGMAS` errors of the
-    grid's bracket [``state_below``, ``state_from``] and at least :data:`MIN_STATE_RUNS`
-    fitted runs above it show the band; else ``fit_gamma_c`` keeps the fit and ``reason``
-    says why not, naming the numbers."""
-    entries = []
-    for (system, branch, f), runs in _branch(table).groupby(["system", "branch", "f"]):
-        for band, (col, _) in BANDS.items():
-            first, below, mid = state_bracket(runs, band)
-            row = {"system": system, "branch": branch, "f": f, "band": band,
-                   "gamma_c": np.nan, "gamma_c_err": np.nan, "bracketed": False,
-                   "points": 0, "gamma_max": np.nan, "slope": np.nan,
-                   "background": np.nan, "state_from": first, "state_below": below,
-                   "state_gamma": mid, "reason": "", "fit_gamma_c": np.nan,
-                   "fit_gamma_c_err": np.nan, "error_from": "", "err_bootstrap": np.nan,
-                   "err_seeds": np.nan, "err_branches": np.nan, "state_runs": 0,
-                   "chi2_red": np.nan, "floored": 0}
-            entry = {"row": row, "fit": None}
-            entries.append(entry)
-            if col not in runs or not np.isfinite(runs[col]).any():
-                row["reason"] = "no wave amplitudes (runs undetermined)"
-                continue
-            g = band_runs(runs, band)
-            shows = _shows(g, band)
-            peaks = g[shows].groupby("Gamma")[col].mean().dropna()
-            if not len(peaks):
-                row["reason"] = (f"no {band} amplitude among the runs in the {band} state"
-                                 if shows.any() else f"no run in the {band} state")
-                continue
-            peak = float(peaks.idxmax())
-            row["gamma_max"] = peak
-            try:
-                fit = _onset_fit(g, band, peak)
-            except ValueError as exc:
-                row["reason"] = str(exc)
-                continue
-            entry["fit"] = fit
-            above = (g["Gamma"] > fit.gamma_c) & (g["Gamma"] <= peak) & shows
-            row.update({"fit_gamma_c": fit.gamma_c, "fit_gamma_c_err": fit.gamma_c_err,
-                        "err_bootstrap": fit.gamma_c_err,
-                        "err_seeds": _seed_scatter(g, band, peak), "points": fit.points,
-                        "slope": fit.slope, "background": fit.background,
-                        "state_runs": int(above.sum()), "chi2_red": fit.chi2_red,
-                        "floored": fit.floored})
-    # the scatter between branches whose grid brackets agree
+
+def _branch_scatter(entries: list[dict[str, Any]]) -> None:
+    """Set ``err_branches`` of every fitted row to the scatter of the fits of the branches
+    whose grid brackets agree (same system, f, band and bracket; two or more)."""
     groups: dict[tuple, list[dict]] = {}
     for e in entries:
         r = e["row"]
@@ -207,28 +202,46 @@ def onsets(table: pd.DataFrame) -> pd.DataFrame:
             spread = float(np.std([r["fit_gamma_c"] for r in rows], ddof=1))
             for r in rows:
                 r["err_branches"] = spread
-    out = []
+
+
+def _decide(row: dict[str, Any], fit: OnsetFit) -> None:
+    """Take the largest of the row's three errors and report Γ_c, or say why not."""
+    errors = {"bootstrap": row["err_bootstrap"], "seeds": row["err_seeds"],
+              "branches": row["err_branches"]}
+    source = max((k for k in errors if np.isfinite(errors[k])),
+                 key=lambda k: errors[k], default="")
+    err = errors[source] if source else np.nan
+    row["fit_gamma_c_err"], row["error_from"] = err, source
+    reasons = _onset_refusals(row, fit.gamma_c, err)
+    if reasons:
+        row["reason"] = "; ".join(reasons)
+    else:
+        row.update({"gamma_c": fit.gamma_c, "gamma_c_err": err,
+                    "bracketed": fit.bracketed,
+                    "reason": "" if fit.bracketed else
+                    "onset at the edge of the sampled Γ: a bound"})
+
+
+def onsets(table: pd.DataFrame) -> pd.DataFrame:
+    """One row per (system, branch, f, band): the fitted Γ_c ± its error, or NaN with the
+    reason where the sweep cannot place it; and the state boundary as the Γ grid
+    brackets it (:func:`state_bracket`).
+
+    The error is the largest of the bootstrap's, the scatter between per-seed fits and
+    that between the branches of the same (system, f, band) whose grid brackets agree (the
+    grid sees no hysteresis there, so their fits measure one onset); ``error_from`` names
+    it. Γ_c is reported only where it lies within :data:`BRACKET_SIGMAS` errors of the
+    grid's bracket [``state_below``, ``state_from``] and at least :data:`MIN_STATE_RUNS`
+    fitted runs above it show the band; else ``fit_gamma_c`` keeps the fit and ``reason``
+    says why not, naming the numbers."""
+    entries = [_band_fit(runs, system, branch, f, band)
+               for (system, branch, f), runs in _branch(table).groupby(["system", "branch", "f"])
+               for band in BANDS]
+    _branch_scatter(entries)
     for e in entries:
-        row, fit = e["row"], e["fit"]
-        if fit is None:
-            out.append(row)
-            continue
-        errors = {"bootstrap": row["err_bootstrap"], "seeds": row["err_seeds"],
-                  "branches": row["err_branches"]}
-        source = max((k for k in errors if np.isfinite(errors[k])),
-                     key=lambda k: errors[k], default="")
-        err = errors[source] if source else np.nan
-        row["fit_gamma_c_err"], row["error_from"] = err, source
-        reasons = _onset_refusals(row, fit.gamma_c, err)
-        if reasons:
-            row["reason"] = "; ".join(reasons)
-        else:
-            row.update({"gamma_c": fit.gamma_c, "gamma_c_err": err,
-                        "bracketed": fit.bracketed,
-                        "reason": "" if fit.bracketed else
-                        "onset at the edge of the sampled Γ: a bound"})
-        out.append(row)
-    return pd.DataFrame(out, columns=list(ONSET_COLUMNS))
+        if e["fit"] is not None:
+            _decide(e["row"], e["fit"])
+    return pd.DataFrame([e["row"] for e in entries], columns=list(ONSET_COLUMNS))
 
 
 def _onset_refusals(row: dict, gc: float, err: float) -> list[str]:
