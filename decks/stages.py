@@ -17,7 +17,13 @@ from typing import Any
 import numpy as np
 
 from decks import pack as packing
-from decks.engine import EngineError, EngineInterrupted, mark_incomplete, run_engine
+from decks.engine import (
+    EngineError,
+    EngineInterrupted,
+    EngineRun,
+    mark_incomplete,
+    run_engine,
+)
 from decks.plugin import deck_plugin
 from decks.render import render
 from granwave import engines
@@ -205,6 +211,51 @@ def _truncate_outputs(series: Path, dump: Path, step: int) -> None:
     tmp.replace(dump)
 
 
+def _resume_or_clear(workdir: Path, params: dict[str, Any], series_part: Path,
+                     dump_part: Path) -> tuple[int, Path] | None:
+    """The checkpoint a killed run resumes from, ``(step, restart file)``, with its partial
+    outputs cut back to that step and its log kept aside; or None, with every checkpoint
+    and partial output of an earlier try removed (and, with checkpoints on, the parameters
+    they will be written under recorded)."""
+    resume = _checkpoint(workdir, params) if params.get("checkpoint_every") else None
+    if resume and series_part.exists() and dump_part.exists():
+        _truncate_outputs(series_part, dump_part, resume[0])
+        log_prev = workdir / "log.lammps"
+        if log_prev.exists():
+            log_prev.replace(workdir / f"log.lammps.before{resume[0]}")
+        return resume
+    for old in workdir.glob("checkpoint.*"):
+        old.unlink()
+    for old in (series_part, dump_part):
+        old.unlink(missing_ok=True)
+    if params.get("checkpoint_every"):
+        write_json(workdir / "checkpoint.json", params)
+    return None
+
+
+def _vibrate_summary(params: dict[str, Any], run: EngineRun, resumed_from: int | None,
+                     series: np.ndarray, finals: dict[str, Path],
+                     wall_s: float) -> dict[str, Any]:
+    """summary.json of a finished vibrate run: the point, the engine's record (``run``,
+    :func:`run_engine`'s), the published series' size and largest plate overlap (cm)."""
+    return {
+        "system": params["system"], "seed": params["seed"],
+        "Gamma": params["Gamma"], "f": params["f"], "amplitude": params["amplitude"],
+        "branch": params["branch"], "starts_from": params["starts_from"],
+        "phase_convention": params["phase_convention"],
+        "frame": params["engine"]["frame"],
+        "engine": run.version, "atoms": run.atoms, "steps": run.steps,
+        "resumed_from_step": resumed_from,
+        "steps_per_s": run.steps_per_s, "engine_wall_s": run.wall_s,
+        "steal_share": run.steal_share,  # of the machine, over the engine run
+        "wall_s": wall_s,
+        "series_rows": int(len(series)),
+        "max_plate_overlap": float(series[:, SERIES_COLUMNS.index("plate_overlap")].max()),
+        "bytes": {p.name: p.stat().st_size for p in (finals["series"], finals["dump"])},
+        "complete": True,
+    }
+
+
 def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, Any]:
     """Vibrate the relaxed pile at one (Γ, f) and write series, dumps and summary.
 
@@ -227,21 +278,9 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
     # what the engine writes, and the names it gets once the run has succeeded
     parts = {"series": series_part, "dump": dump_part, "final": final_part}
     finals = {"series": workdir / SERIES, "dump": workdir / DUMP, "final": workdir / FINAL}
-    resume = _checkpoint(workdir, params) if params.get("checkpoint_every") else None
-    if resume and series_part.exists() and dump_part.exists():
-        _truncate_outputs(series_part, dump_part, resume[0])
+    resume = _resume_or_clear(workdir, params, series_part, dump_part)
+    if resume:
         restart = resume[1]
-        log_prev = workdir / "log.lammps"
-        if log_prev.exists():
-            log_prev.replace(workdir / f"log.lammps.before{resume[0]}")
-    else:
-        resume = None
-        for old in workdir.glob("checkpoint.*"):
-            old.unlink()
-        for old in (series_part, dump_part):
-            old.unlink(missing_ok=True)
-        if params.get("checkpoint_every"):
-            write_json(workdir / "checkpoint.json", params)
     deck = workdir / rec.deck_file("vibrate")
     deck.write_text(render(rec.template("vibrate"), {
         **deck_context(params),
@@ -261,22 +300,8 @@ def vibrate(params: dict[str, Any], restart: Path, workdir: Path) -> dict[str, A
                      resumable=bool(params.get("checkpoint_every")))
     try:
         series = _publish(parts, finals, params, log, engine)
-        summary = {
-            "system": params["system"], "seed": params["seed"],
-            "Gamma": params["Gamma"], "f": params["f"], "amplitude": params["amplitude"],
-            "branch": params["branch"], "starts_from": params["starts_from"],
-            "phase_convention": params["phase_convention"],
-            "frame": params["engine"]["frame"],
-            "engine": run.version, "atoms": run.atoms, "steps": run.steps,
-            "resumed_from_step": resume[0] if resume else None,
-            "steps_per_s": run.steps_per_s, "engine_wall_s": run.wall_s,
-            "steal_share": run.steal_share,  # of the machine, over the engine run
-            "wall_s": time.perf_counter() - start,
-            "series_rows": int(len(series)),
-            "max_plate_overlap": float(series[:, SERIES_COLUMNS.index("plate_overlap")].max()),
-            "bytes": {p.name: p.stat().st_size for p in (finals["series"], finals["dump"])},
-            "complete": True,
-        }
+        summary = _vibrate_summary(params, run, resume[0] if resume else None, series,
+                                   finals, time.perf_counter() - start)
         write_json(workdir / SUMMARY, summary)  # last: the run's mark of completion
     except KeyboardInterrupt:  # Ctrl-C after the engine ended, before the summary was out
         mark_incomplete([*finals.values(), *parts.values(), workdir / SUMMARY])
