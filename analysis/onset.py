@@ -96,6 +96,44 @@ def squared_sigma(amplitude: np.ndarray, sigma: np.ndarray) -> np.ndarray:
     return np.sqrt(4.0 * amplitude**2 * sigma**2 + 2.0 * sigma**4)
 
 
+def _floored_sigma(spread: np.ndarray, keep: np.ndarray,
+                   blocks: np.ndarray | float | None,
+                   floor: float | None) -> tuple[np.ndarray | None, int]:
+    """σ(A) of the kept runs (:func:`amplitude_sigma`), those without a positive finite
+    one set to ``floor`` (by default the median of the others'), and how many were; None
+    (an unweighted fit) where no run has one."""
+    b_keep = blocks
+    if blocks is not None and np.ndim(blocks):
+        b_keep = np.asarray(blocks, float)[keep]
+    sigma = amplitude_sigma(np.asarray(spread, float)[keep], b_keep)
+    usable = np.isfinite(sigma) & (sigma > 0)
+    if floor is None or not (np.isfinite(floor) and floor > 0):
+        floor = float(np.median(sigma[usable])) if usable.any() else np.nan
+    if not np.isfinite(floor):  # no point has an error: unweighted
+        return None, 0
+    return np.where(usable, sigma, floor), int((~usable).sum())
+
+
+def _bootstrap(gamma: np.ndarray, y: np.ndarray, w: np.ndarray, model: np.ndarray,
+               sigma: np.ndarray | None, chi2_red: float, replicates: int,
+               seed: int) -> list[float]:
+    """Γ_c of ``replicates`` refits: parametric where σ(A) is known (the fitted curve,
+    each A drawn with its σ scaled up by √χ²_red where that exceeds 1), else the fitted
+    curve plus residuals drawn with replacement."""
+    rng = np.random.default_rng(seed)
+    boot = []
+    for _ in range(replicates):
+        if sigma is not None:
+            scale = np.sqrt(max(chi2_red, 1.0))
+            a_r = np.sqrt(np.clip(model, 0.0, None)) + scale * sigma * rng.standard_normal(
+                y.size)
+            y_r = a_r**2
+        else:
+            y_r = model + rng.choice(y - model, size=y.size, replace=True)
+        boot.append(_fit(gamma, y_r, w)[0])
+    return boot
+
+
 def fit_onset(
     gamma: np.ndarray, amplitude: np.ndarray, spread: np.ndarray | None = None,
     gamma_max: float = np.inf, replicates: int = 400, seed: int = 0,
@@ -128,36 +166,14 @@ def fit_onset(
     if gamma.size < 4 or np.unique(gamma).size < 3:
         raise ValueError(f"{gamma.size} usable points; need at least 4 at 3 Γ")
     y = amplitude**2
-    sigma, floored = None, 0
-    if spread is not None:
-        b_keep = blocks
-        if blocks is not None and np.ndim(blocks):
-            b_keep = np.asarray(blocks, float)[keep]
-        sigma = amplitude_sigma(np.asarray(spread, float)[keep], b_keep)
-        usable = np.isfinite(sigma) & (sigma > 0)
-        if floor is None or not (np.isfinite(floor) and floor > 0):
-            floor = float(np.median(sigma[usable])) if usable.any() else np.nan
-        if np.isfinite(floor):
-            floored = int((~usable).sum())
-            sigma = np.where(usable, sigma, floor)
-        else:  # no point has an error: unweighted
-            sigma = None
+    sigma, floored = (_floored_sigma(spread, keep, blocks, floor) if spread is not None
+                      else (None, 0))
     w = 1.0 / squared_sigma(amplitude, sigma) ** 2 if sigma is not None else np.ones_like(y)
     gc, b, a = _fit(gamma, y, w)
     model = b + a * np.clip(gamma - gc, 0.0, None)
     chi2_red = (float((w * (y - model) ** 2).sum() / (y.size - 3)) if sigma is not None
                 else np.nan)
-    rng = np.random.default_rng(seed)
-    boot = []
-    for _ in range(replicates):
-        if sigma is not None:  # parametric: the fitted curve, each A drawn with its σ
-            scale = np.sqrt(max(chi2_red, 1.0))
-            a_r = np.sqrt(np.clip(model, 0.0, None)) + scale * sigma * rng.standard_normal(
-                y.size)
-            y_r = a_r**2
-        else:
-            y_r = model + rng.choice(y - model, size=y.size, replace=True)
-        boot.append(_fit(gamma, y_r, w)[0])
+    boot = _bootstrap(gamma, y, w, model, sigma, chi2_red, replicates, seed)
     bracketed = bool((gamma < gc).sum() >= 2 and (gamma > gc).sum() >= 2)
     err = float(np.std(boot, ddof=1)) if replicates > 1 else np.nan
     return OnsetFit(float(gc), err, a, b, int(gamma.size), replicates,
