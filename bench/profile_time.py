@@ -5,13 +5,16 @@ Reads every relax.json and summary.json under RESULTS (the run records the stage
 last; a run without one is not counted) and, with ``--log``, the Snakemake log of one run
 of the workflow: its jobs' first start and last finish give the wall time, and only the
 engine runs that log's jobs wrote are counted (a resumed or partly rerun profile has
-others under RESULTS). The fan-out is the engine's core time (wall time × MPI ranks) over
-cores × wall time: the share of the cores the engines kept busy. The steal share of a
-group is its runs' shares weighted by their engine time (runs from before steal_share
-was recorded are left out of it, and counted). A run resumed from a checkpoint records
-only its last engine invocation, so its engine time is a part; such runs are counted.
+others under RESULTS). A run in sittings (stopped, then resumed with
+``--rerun-incomplete``) gives one ``--log`` per sitting: the wall time is the sum of their
+spans, and the runs any of them wrote are counted. The fan-out is the engine's core time
+(wall time × MPI ranks) over cores × wall time: the share of the cores the engines kept
+busy. The steal share of a group is its runs' shares weighted by their engine time (runs
+from before steal_share was recorded are left out of it, and counted). A run resumed from
+a checkpoint records only its last engine invocation, so its engine time is a part; such
+runs are counted.
 
-    .venv/bin/python bench/profile_time.py RESULTS [--log .snakemake/log/X.snakemake.log]
+    .venv/bin/python bench/profile_time.py RESULTS [--log .snakemake/log/X.snakemake.log ...]
         [--cores 2] [--name profile_time] [--out DIR]
     .venv/bin/python bench/profile_time.py --smoke --out DIR RESULTS   # any finished profile
 Writes <out>/<name>.{csv,json,md} (default bench/results/profile_time.*).
@@ -104,16 +107,18 @@ def log_span(text: str, log: Path) -> float:
     return span
 
 
-def summarise(results: Path, log: Path | None, cores: int) -> tuple[pd.DataFrame, str, dict]:
-    """The cost table, its Markdown summary and the run-level numbers."""
+def summarise(results: Path, logs: Sequence[Path], cores: int
+              ) -> tuple[pd.DataFrame, str, dict]:
+    """The cost table, its Markdown summary and the run-level numbers; ``logs`` are the
+    Snakemake logs of the run's sittings (none: every run record, and no wall time)."""
     runs = run_records(results)
-    if log is not None:
-        text = log.read_text(errors="replace")
-        ran = logged_outputs(text)
+    texts = {log: log.read_text(errors="replace") for log in logs}
+    if logs:
+        ran = set().union(*map(logged_outputs, texts.values()))
         runs = runs[[str(p.relative_to(results.parent)) in ran for p in runs["path"]]]
     if runs.empty:
         raise SystemExit(f"{results}: no relax.json or summary.json under it"
-                         + (f" that a job of {log} wrote" if log is not None else "")
+                         + (f" that a job of {', '.join(map(str, logs))} wrote" if logs else "")
                          + "; not a finished profile's results/ folder")
     table = cost_table(runs.drop(columns="path"))
     total = table.iloc[-1]
@@ -126,22 +131,30 @@ def summarise(results: Path, log: Path | None, cores: int) -> tuple[pd.DataFrame
     lines = [f"# What the profile in {results} cost", "",
              f"{int(total['runs'])} engine runs, {total['engine_s']:.0f} s of engine time, "
              f"{stolen}.", ""]
-    if log is not None:
-        span = log_span(text, log)
+    if logs:
+        spans = [log_span(text, log) for log, text in texts.items()]
+        span = sum(spans)
         core_s = float((runs["engine_s"] * runs["ranks"]).sum())
         extra |= {"wall_s": span, "fan_out": core_s / (cores * span)}
-        lines += [f"Snakemake's log {log.name}: {span:.0f} s ({span / 60:.1f} min) from its first "
-                  f"job's start to its last job's finish; the engines kept "
-                  f"{extra['fan_out']:.0%} of {cores} cores busy over it.", ""]
+        if len(logs) > 1:
+            extra["sitting_wall_s"] = spans
+        each = "; ".join(f"{log.name}: {s:.0f} s" for log, s in zip(logs, spans, strict=True))
+        lines += [f"Snakemake's log{'s' if len(logs) > 1 else ''} {each} from the first job's "
+                  f"start to the last job's finish"
+                  + (f", {span:.0f} s ({span / 60:.1f} min) in all" if len(logs) > 1
+                     else f" ({span / 60:.1f} min)")
+                  + f"; the engines kept {extra['fan_out']:.0%} of {cores} cores busy over it.",
+                  ""]
     lines += [table.to_markdown(index=False, floatfmt=".4g"), ""]
     return table, "\n".join(lines), extra
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """The command line: RESULTS [--log LOG] [--cores N] [--name NAME]."""
+    """The command line: RESULTS [--log LOG ...] [--cores N] [--name NAME]."""
     parser = bench_parser(__doc__)
     parser.add_argument("results", type=Path, help="a finished profile's results/ folder")
-    parser.add_argument("--log", type=Path, help="that run's Snakemake log")
+    parser.add_argument("--log", type=Path, action="append", default=[],
+                        help="that run's Snakemake log; once per sitting of a resumed run")
     parser.add_argument("--cores", type=int, default=2, help="the --cores it ran with")
     parser.add_argument("--name", default="profile_time", help="the result files' stem")
     args = parser.parse_args(argv)

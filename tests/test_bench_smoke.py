@@ -461,6 +461,15 @@ def test_profile_time_smoke(profile, tmp_path):
     extra = json.loads((tmp_path / "profile_time.json").read_text())
     assert extra["wall_s"] == 600
     assert extra["fan_out"] == pytest.approx(total["engine_s"] / (2 * 600))  # one rank each
+    # a run in two sittings: the runs either log wrote, and the sum of the two spans
+    first, second = tmp_path / "sitting1.log", tmp_path / "sitting2.log"
+    first.write_text(_planted_snakemake_log(results, logged[:1], 600))
+    second.write_text(_planted_snakemake_log(results, logged[1:], 300))
+    assert profile_time.main(["--smoke", "--out", str(tmp_path), "--name", "sittings",
+                              "--log", str(first), "--log", str(second), str(results)]) == 0
+    extra = json.loads((tmp_path / "sittings.json").read_text())
+    assert extra["wall_s"] == 900 and extra["sitting_wall_s"] == [600, 300]
+    assert extra["engine_s"] == pytest.approx(total["engine_s"])
     # a log without a finished job is refused, naming it
     (tmp_path / "empty.log").write_text("Building DAG of jobs...\n")
     with pytest.raises(SystemExit, match="empty.log"):
