@@ -138,13 +138,15 @@ def summarise(results: Path, logs: Sequence[Path], cores: int
         extra |= {"wall_s": span, "fan_out": core_s / (cores * span)}
         if len(logs) > 1:
             extra["sitting_wall_s"] = spans
-        each = "; ".join(f"{log.name}: {s:.0f} s" for log, s in zip(logs, spans, strict=True))
-        lines += [f"Snakemake's log{'s' if len(logs) > 1 else ''} {each} from the first job's "
-                  f"start to the last job's finish"
-                  + (f", {span:.0f} s ({span / 60:.1f} min) in all" if len(logs) > 1
-                     else f" ({span / 60:.1f} min)")
-                  + f"; the engines kept {extra['fan_out']:.0%} of {cores} cores busy over it.",
-                  ""]
+        busy = f"the engines kept {extra['fan_out']:.0%} of {cores} cores busy over it."
+        if len(logs) == 1:
+            lines += [f"Snakemake's log {logs[0].name}: {span:.0f} s ({span / 60:.1f} min) from "
+                      f"its first job's start to its last job's finish; {busy}", ""]
+        else:
+            each = "; ".join(f"{log.name}: {s:.0f} s" for log, s in zip(logs, spans, strict=True))
+            lines += [f"Snakemake's logs, one per sitting, from each one's first job's start to "
+                      f"its last job's finish: {each}; {span:.0f} s ({span / 60:.1f} min) in "
+                      f"all; {busy}", ""]
     lines += [table.to_markdown(index=False, floatfmt=".4g"), ""]
     return table, "\n".join(lines), extra
 
