@@ -111,6 +111,9 @@ def summarise(results: Path, logs: Sequence[Path], cores: int
               ) -> tuple[pd.DataFrame, str, dict]:
     """The cost table, its Markdown summary and the run-level numbers; ``logs`` are the
     Snakemake logs of the run's sittings (none: every run record, and no wall time)."""
+    if len(set(logs)) < len(logs):
+        raise SystemExit(f"--log: {', '.join(map(str, logs))} names a log twice; give each "
+                         f"sitting's log once")
     runs = run_records(results)
     texts = {log: log.read_text(errors="replace") for log in logs}
     if logs:

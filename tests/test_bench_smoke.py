@@ -470,6 +470,9 @@ def test_profile_time_smoke(profile, tmp_path):
     extra = json.loads((tmp_path / "sittings.json").read_text())
     assert extra["wall_s"] == 900 and extra["sitting_wall_s"] == [600, 300]
     assert extra["engine_s"] == pytest.approx(total["engine_s"])
+    with pytest.raises(SystemExit, match="names a log twice"):
+        profile_time.main(["--out", str(tmp_path), "--log", str(first), "--log", str(first),
+                           str(results)])
     # a log without a finished job is refused, naming it
     (tmp_path / "empty.log").write_text("Building DAG of jobs...\n")
     with pytest.raises(SystemExit, match="empty.log"):
